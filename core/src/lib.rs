@@ -41,8 +41,8 @@ pub mod hybrid;
 pub mod stochastic;
 
 pub use analysis::{
-    simulate, Advance, Integrator, Recording, Simulation, SimulationError, SimulationOptions,
-    Simulator, Stats,
+    simulate, Advance, Integrator, PassReport, Recording, Simulation, SimulationError,
+    SimulationOptions, Simulator, SimulatorState, Stats,
 };
 pub use error::{Error, Result};
 pub use framework::{EventOutcome, Frame, InputLimits, Parameter, SampleTime, System};

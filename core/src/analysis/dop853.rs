@@ -7,8 +7,8 @@
 //! all the digits published (more than an f64 holds), hence the lint allowance.
 #![allow(clippy::excessive_precision)]
 
-use super::integrators::{deriv, initial_step, Accepted, Workspace};
 use super::options::{SimulationOptions, Stats};
+use super::workspace::{deriv, initial_step, Accepted, Workspace};
 use crate::error::Result;
 use crate::framework::System;
 use crate::trajectory::COEFFS;

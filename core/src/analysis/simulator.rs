@@ -1,14 +1,22 @@
 //! The simulator: integrates a system from an initial state, handling sample hits, zero
 //! crossings and events, and records trajectories.
 //!
-//! [`Simulator`] is the stepping engine (used by [`simulate`], by FMU Co-Simulation's
-//! `fmi2DoStep` and by the master); it holds the integrator's state between calls so a run can
-//! be advanced in pieces with inputs held constant over each piece.
+//! [`Simulator`] is the stepping engine. It is a long-lived object that owns (or borrows:
+//! `&S`, `Box<dyn System>` and `Arc<S>` are systems too) its system and keeps everything a
+//! run needs between calls: the integrator's step-size memory, the event engine
+//! ([`EventEngine`](super::events::EventEngine): crossing references, the sample schedule),
+//! the held input. It is used by [`simulate`], by exported FMUs (Co-Simulation steps with
+//! [`advance_to`](Simulator::advance_to); Model Exchange drives its event passes with
+//! [`event_pass`](Simulator::event_pass) while the importer integrates), and by the master's
+//! units. [`snapshot`](Simulator::snapshot) and [`restore`](Simulator::restore) save and
+//! resume the whole stepping state, bit for bit.
 
-use super::integrators::{self, Workspace};
+use super::events::{EventEngine, EventMemory, JumpObserver, PassReport, Pending};
+use super::integrators;
 use super::options::{Integrator, Recording, SimulationOptions, Stats};
+use super::workspace::{check_finite, eval_dense, IntegratorMemory, Workspace};
 use crate::error::{Error, Result};
-use crate::framework::{Frame, SampleTime, System};
+use crate::framework::{Frame, System};
 use crate::trajectory::{Trajectory, COEFFS};
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -93,59 +101,246 @@ pub fn simulate<S: System + ?Sized>(
 /// Whether [`Simulator::advance_to`] reached its target.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Advance {
-    /// The target time was reached.
+    /// The target time was reached (or a sample hit within the hit tolerance of it, see
+    /// [`SampleSchedule::snap`](super::events::SampleSchedule::snap)).
     Reached,
     /// An event handler stopped the simulation at this time.
     Stopped(f64),
 }
 
-/// A simulation in progress. See the [module docs](self).
-pub struct Simulator<'a, S: System + ?Sized> {
+/// The complete stepping state of a [`Simulator`]: restoring it and advancing gives the same
+/// numbers, bit for bit, as advancing the simulator it was taken from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimulatorState {
+    /// Time.
+    pub t: f64,
+    /// State `[x_d; x_c]`.
+    pub x: Vec<f64>,
+    /// Held input.
+    pub u: Vec<f64>,
+    /// Whether the initial events were processed.
+    pub initialized: bool,
+    /// Whether an event handler stopped the run.
+    pub stopped: bool,
+    /// Whether the input changed since the last advance (an event check is pending).
+    pub inputs_changed: bool,
+    /// The integrator's step-size memory.
+    pub integrator: IntegratorMemory,
+    /// The event engine's memory (crossing references, counters, the sample schedule).
+    pub events: EventMemory,
+    /// Counters.
+    pub stats: Stats,
+}
+
+/// Trajectory recording: the pieces, the output samples, and the output cached at the start
+/// of the next piece.
+struct Recorder {
+    state: Option<Trajectory>,
+    output: Option<Trajectory>,
+    dense: bool,
+    ny: usize,
+    piece: Vec<f64>,
+    y_samples: Vec<f64>,
+    y_start: Vec<f64>,
+    y_start_ok: bool,
+    y_piece: Vec<f64>,
+    x_tmp: Vec<f64>,
+    y_tmp: Vec<f64>,
+}
+
+impl Recorder {
+    fn new<S: System + ?Sized>(sys: &S, recording: Recording, n: usize) -> Self {
+        let on = recording != Recording::Off;
+        let ny = sys.num_outputs();
+        Recorder {
+            state: on.then(|| Trajectory::new(sys.state_frame())),
+            output: on.then(|| Trajectory::new(sys.output_frame())),
+            dense: recording == Recording::Dense,
+            ny,
+            piece: vec![0.0; n * COEFFS],
+            y_samples: vec![0.0; 5 * ny],
+            y_start: vec![0.0; ny],
+            y_start_ok: false,
+            y_piece: vec![0.0; ny * COEFFS],
+            x_tmp: vec![0.0; n],
+            y_tmp: vec![0.0; ny],
+        }
+    }
+
+    #[inline]
+    fn on(&self) -> bool {
+        self.state.is_some()
+    }
+
+    fn break_segments(&mut self) {
+        if let Some(tr) = self.state.as_mut() {
+            tr.break_segment();
+        }
+        if let Some(tr) = self.output.as_mut() {
+            tr.break_segment();
+        }
+        self.y_start_ok = false;
+    }
+
+    /// Before a jump at the very start, records the pre-jump value as a zero-length piece so
+    /// that `eval(t0)` reads the initial state.
+    fn ensure_first_point<S: System + ?Sized>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+    ) -> Result<()> {
+        if self.state.as_ref().is_some_and(|t| t.is_empty()) {
+            self.state.as_mut().unwrap().push_constant(t, t, x);
+            sys.output(t, x, u, &mut self.y_tmp)?;
+            check_finite(sys.name(), t, "output", &self.y_tmp)?;
+            self.output
+                .as_mut()
+                .unwrap()
+                .push_constant(t, t, &self.y_tmp);
+        }
+        Ok(())
+    }
+
+    /// A piece holding `x` constant (discrete states; purely discrete systems).
+    fn fill_constant(&mut self, x: &[f64]) {
+        self.piece.fill(0.0);
+        for (i, &v) in x.iter().enumerate() {
+            self.piece[i * COEFFS] = v;
+        }
+    }
+
+    /// Writes the state piece for `[t0, te]` (a sub-interval of the step `[t0, t1]` whose
+    /// dense coefficients of `x_c` are `dense`); `x` holds the discrete states.
+    fn fill_piece(&mut self, x: &[f64], nd: usize, dense: &[f64], t0: f64, te: f64, t1: f64) {
+        let nc = x.len() - nd;
+        let r = if t1 > t0 { (te - t0) / (t1 - t0) } else { 1.0 };
+        self.fill_constant(&x[..nd]);
+        for i in 0..nc {
+            let mut rp = 1.0;
+            for p in 0..COEFFS {
+                self.piece[(nd + i) * COEFFS + p] = dense[i * COEFFS + p] * rp;
+                rp *= r;
+            }
+        }
+    }
+
+    /// Records the piece on `[ta, tb]` into the trajectories.
+    fn record_piece<S: System + ?Sized>(
+        &mut self,
+        sys: &S,
+        u: &[f64],
+        ta: f64,
+        tb: f64,
+    ) -> Result<()> {
+        let Some(st) = self.state.as_mut() else {
+            return Ok(());
+        };
+        st.push_piece(ta, tb, &self.piece);
+        let ny = self.ny;
+        let n = self.x_tmp.len();
+        let thetas: &[f64] = if self.dense {
+            &[0.0, 0.25, 0.5, 0.75, 1.0]
+        } else {
+            &[0.0, 1.0]
+        };
+        for (j, &th) in thetas.iter().enumerate() {
+            let yj = &mut self.y_samples[j * ny..(j + 1) * ny];
+            if j == 0 && self.y_start_ok {
+                yj.copy_from_slice(&self.y_start);
+                continue;
+            }
+            let t = ta + th * (tb - ta);
+            for i in 0..n {
+                let c = &self.piece[i * COEFFS..(i + 1) * COEFFS];
+                self.x_tmp[i] = crate::trajectory::horner(c, th);
+            }
+            sys.output(t, &self.x_tmp, u, yj)?;
+            check_finite(sys.name(), t, "output", yj)?;
+        }
+        let last = thetas.len() - 1;
+        let c = &mut self.y_piece;
+        c.fill(0.0);
+        if self.dense {
+            let vinv = quartic_fit();
+            for i in 0..ny {
+                let y0 = self.y_samples[i];
+                if (1..5).all(|j| self.y_samples[j * ny + i] == y0) {
+                    // Constant over the piece (e.g. a discrete output): keep it exact.
+                    c[i * COEFFS] = y0;
+                    continue;
+                }
+                for p in 0..5 {
+                    let mut s = 0.0;
+                    for (j, row) in vinv[p].iter().enumerate() {
+                        s += row * self.y_samples[j * ny + i];
+                    }
+                    c[i * COEFFS + p] = s;
+                }
+            }
+        } else {
+            for i in 0..ny {
+                c[i * COEFFS] = self.y_samples[i];
+                c[i * COEFFS + 1] = self.y_samples[ny + i] - self.y_samples[i];
+            }
+        }
+        self.output.as_mut().unwrap().push_piece(ta, tb, c);
+        self.y_start
+            .copy_from_slice(&self.y_samples[last * ny..(last + 1) * ny]);
+        self.y_start_ok = true;
+        Ok(())
+    }
+}
+
+/// The recorder told of jumps by the event engine.
+struct RecordJumps<'a, S: ?Sized> {
+    rec: &'a mut Recorder,
     sys: &'a S,
+}
+
+impl<S: System + ?Sized> JumpObserver for RecordJumps<'_, S> {
+    fn before_jump(&mut self, t: f64, x: &[f64], u: &[f64]) -> Result<()> {
+        if self.rec.on() {
+            self.rec.ensure_first_point(self.sys, t, x, u)?;
+            self.rec.break_segments();
+        }
+        Ok(())
+    }
+}
+
+/// A simulation in progress. See the [module docs](self).
+pub struct Simulator<S: System> {
+    sys: S,
     opts: SimulationOptions,
     nd: usize,
     nc: usize,
-    ny: usize,
     nz: usize,
     t: f64,
     x: Vec<f64>,
     u: Vec<f64>,
-    rates: Vec<SampleTime>,
-    next_k: Vec<i64>,
-    hits: Vec<usize>,
     ws: Workspace,
-    z_prev: Vec<f64>,
+    events: EventEngine,
     z_new: Vec<f64>,
     z_tmp: Vec<f64>,
     x_tmp: Vec<f64>,
-    y_tmp: Vec<f64>,
-    y_samples: Vec<f64>,
-    piece: Vec<f64>,
-    last_event_t: f64,
-    zeno_count: usize,
+    crossings: Vec<usize>,
+    rec: Recorder,
     stats: Stats,
-    state_traj: Option<Trajectory>,
-    output_traj: Option<Trajectory>,
-    /// The output at the start of the next piece, valid when `y_start_ok` (no jump since).
-    y_start: Vec<f64>,
-    y_start_ok: bool,
-    /// Output piece coefficients (reused).
-    y_piece: Vec<f64>,
     initialized: bool,
     stopped: bool,
     inputs_changed: bool,
     wall: Option<(Instant, f64)>,
 }
 
-impl<'a, S: System + ?Sized> Simulator<'a, S> {
+impl<S: System> Simulator<S> {
     /// Prepares a simulation of `sys` from `t0` and `x0` (or the system's initial state for
     /// zero input). Checks sizes and finiteness; projects `x0` onto the state constraints.
-    pub fn new(sys: &'a S, t0: f64, x0: Option<&[f64]>, opts: SimulationOptions) -> Result<Self> {
-        let (nd, nc, nu, ny, nz) = (
+    pub fn new(sys: S, t0: f64, x0: Option<&[f64]>, opts: SimulationOptions) -> Result<Self> {
+        let (nd, nc, nu, nz) = (
             sys.num_discrete_states(),
             sys.num_continuous_states(),
             sys.num_inputs(),
-            sys.num_outputs(),
             sys.num_zero_crossings(),
         );
         let n = nd + nc;
@@ -155,97 +350,109 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
                 "num_states() is not num_discrete_states() + num_continuous_states()",
             ));
         }
+        check_options(sys.name(), &opts)?;
+        let mut sim = Simulator {
+            ws: Workspace::new(opts.integrator, nc, n),
+            events: EventEngine::new(&sys, 0.0)?,
+            rec: Recorder::new(&sys, opts.recording, n),
+            opts,
+            nd,
+            nc,
+            nz,
+            t: t0,
+            x: vec![0.0; n],
+            u: vec![0.0; nu],
+            z_new: vec![0.0; nz],
+            z_tmp: vec![0.0; nz],
+            x_tmp: vec![0.0; n],
+            crossings: Vec::with_capacity(nz),
+            stats: Stats::default(),
+            initialized: false,
+            stopped: false,
+            inputs_changed: false,
+            wall: None,
+            sys,
+        };
+        sim.reset(t0, x0)?;
+        Ok(sim)
+    }
+
+    /// Starts the run again at `t0` from `x0` (or the system's initial state for the held
+    /// input): the initial events and sample hits at `t0` are processed by the next advance
+    /// (or Model Exchange event pass). Recorded trajectories are kept; counters restart.
+    pub fn reset(&mut self, t0: f64, x0: Option<&[f64]>) -> Result<()> {
+        let name = self.sys.name();
         if !t0.is_finite() {
             return Err(Error::invalid(
-                sys.name(),
+                name,
                 format!("initial time {t0} is not finite"),
             ));
         }
-        check_options(sys.name(), &opts)?;
-        let u = vec![0.0; nu];
-        let x = match x0 {
+        let n = self.x.len();
+        match x0 {
             Some(x0) => {
                 if x0.len() != n {
                     return Err(Error::WrongSize {
-                        system: sys.name().into(),
+                        system: name.into(),
                         what: "initial state".into(),
                         expected: n,
                         got: x0.len(),
                     });
                 }
-                x0.to_vec()
+                self.x.copy_from_slice(x0);
             }
-            None => {
-                let mut x = vec![0.0; n];
-                sys.initial_state(t0, &u, &mut x);
-                x
-            }
-        };
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            return Err(Error::invalid(
-                sys.name(),
-                format!(
-                    "initial state element {i} ({}) is {}",
-                    sys.state_frame()
-                        .coordinates()
-                        .get(i)
-                        .cloned()
-                        .unwrap_or_default(),
-                    x[i]
-                ),
-            ));
+            None => self.sys.initial_state(t0, &self.u, &mut self.x),
         }
-        let rates = sys.sample_times();
-        for r in &rates {
-            if !(r.period > 0.0 && r.period.is_finite() && r.offset.is_finite() && r.offset >= 0.0)
-            {
-                return Err(Error::invalid(
-                    sys.name(),
-                    format!("sample time {r:?} needs a finite period > 0 and offset >= 0"),
-                ));
-            }
+        super::events::check_state(&self.sys, t0, "initial state", &self.x)?;
+        self.t = t0;
+        self.events.reset(t0);
+        self.ws = Workspace::new(self.opts.integrator, self.nc, n);
+        self.ws.need_dense = self.rec.on() || self.nz > 0;
+        self.stats = Stats::default();
+        self.initialized = false;
+        self.stopped = false;
+        self.inputs_changed = false;
+        self.wall = None;
+        self.rec.break_segments();
+        if self.sys.num_constraints() > 0 {
+            let tol = self.opts.constraint_tolerance;
+            self.events
+                .project(&self.sys, t0, &mut self.x, tol, &mut self.stats)?;
         }
-        let next_k = rates.iter().map(|r| r.first_hit_at_or_after(t0)).collect();
-        let record = opts.recording != Recording::Off;
-        let mut sim = Simulator {
-            sys,
-            nd,
-            nc,
-            ny,
-            nz,
-            t: t0,
-            ws: Workspace::new(opts.integrator, nc, n),
-            opts,
-            x,
-            u,
-            next_k,
-            hits: Vec::with_capacity(rates.len()),
-            rates,
-            z_prev: vec![0.0; nz],
-            z_new: vec![0.0; nz],
-            z_tmp: vec![0.0; nz],
-            x_tmp: vec![0.0; n],
-            y_tmp: vec![0.0; ny],
-            y_samples: vec![0.0; 5 * ny],
-            piece: vec![0.0; n * COEFFS],
-            last_event_t: f64::NEG_INFINITY,
-            zeno_count: 0,
-            stats: Stats::default(),
-            state_traj: record.then(|| Trajectory::new(sys.state_frame())),
-            output_traj: record.then(|| Trajectory::new(sys.output_frame())),
-            y_start: vec![0.0; ny],
-            y_start_ok: false,
-            y_piece: vec![0.0; ny * COEFFS],
-            initialized: false,
-            stopped: false,
-            inputs_changed: false,
-            wall: None,
-        };
-        sim.ws.need_dense = record || nz > 0;
-        if sys.num_constraints() > 0 {
-            sim.project()?;
+        Ok(())
+    }
+
+    /// Replaces the options (e.g. a tolerance given by an FMU master before initialization).
+    /// The integrator restarts; recording cannot be switched on after construction.
+    pub fn set_options(&mut self, opts: SimulationOptions) -> Result<()> {
+        check_options(self.sys.name(), &opts)?;
+        if opts.integrator != self.opts.integrator {
+            let need_dense = self.ws.need_dense;
+            self.ws = Workspace::new(opts.integrator, self.nc, self.x.len());
+            self.ws.need_dense = need_dense;
+        } else {
+            self.ws.invalidate();
         }
-        Ok(sim)
+        self.opts = opts;
+        Ok(())
+    }
+
+    /// The system.
+    pub fn system(&self) -> &S {
+        &self.sys
+    }
+
+    /// Sets parameter `index` of the system between steps (the integrator restarts; the
+    /// crossing reference is re-evaluated with the new value).
+    pub fn set_parameter(&mut self, index: usize, value: f64) -> Result<()> {
+        self.sys.set_parameter(index, value)?;
+        self.ws.invalidate();
+        self.rec.y_start_ok = false;
+        if self.initialized {
+            self.events
+                .set_reference(&self.sys, self.t, &self.x, &self.u, &mut self.stats)?;
+        }
+        Ok(())
     }
 
     /// The current time.
@@ -278,6 +485,16 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
         self.stopped
     }
 
+    /// Whether the initial events have been processed.
+    pub fn is_initialized(&self) -> bool {
+        self.initialized
+    }
+
+    /// The event engine (sample schedule, crossing reference).
+    pub fn events(&self) -> &EventEngine {
+        &self.events
+    }
+
     /// The system's output at the current time, state and input.
     pub fn output(&self, y: &mut [f64]) -> Result<()> {
         self.sys.output(self.t, &self.x, &self.u, y)
@@ -305,12 +522,14 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
         if u != self.u.as_slice() {
             self.u.copy_from_slice(u);
             self.ws.invalidate();
+            self.rec.y_start_ok = false;
             self.inputs_changed = true;
         }
         Ok(())
     }
 
-    /// Replaces time and state (e.g. to restore a saved state). The integrator restarts.
+    /// Replaces time and state (e.g. a master setting a state). The integrator restarts; the
+    /// sample hits at or before `t` count as done once the run has been initialized.
     pub fn set_state(&mut self, t: f64, x: &[f64]) -> Result<()> {
         if x.len() != self.x.len() {
             return Err(Error::WrongSize {
@@ -320,44 +539,36 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
                 got: x.len(),
             });
         }
+        super::events::check_state(&self.sys, t, "state", x)?;
+        if !t.is_finite() {
+            return Err(Error::invalid(
+                self.sys.name(),
+                format!("time {t} is not finite"),
+            ));
+        }
         self.t = t;
         self.x.copy_from_slice(x);
         self.ws.invalidate();
-        for (k, r) in self.next_k.iter_mut().zip(&self.rates) {
-            *k = r.first_hit_at_or_after(t);
-        }
+        self.events.schedule_mut().reset(t);
         if self.initialized {
-            // The hit at exactly t (if any) was already processed before the state was saved.
-            let t = self.t;
-            for (k, r) in self.next_k.iter_mut().zip(&self.rates) {
-                if r.hit(*k) <= t {
-                    *k += 1;
-                }
-            }
-            self.eval_z_at_current()?;
+            self.events.schedule_mut().skip_through(t);
+            self.events
+                .set_reference(&self.sys, t, &self.x, &self.u, &mut self.stats)?;
+            self.events.begin(Pending::Crossings);
         }
-        if let Some(tr) = self.state_traj.as_mut() {
-            tr.break_segment();
-        }
-        if let Some(tr) = self.output_traj.as_mut() {
-            tr.break_segment();
-        }
-        self.y_start_ok = false;
+        self.rec.break_segments();
         Ok(())
     }
 
-    /// Modifies the state in place at the current time (e.g. an FMU master setting a state);
-    /// the integrator restarts and the trajectory gets a break.
+    /// Modifies the state in place at the current time; the integrator restarts and the
+    /// trajectory gets a break.
     pub fn state_mut(&mut self) -> &mut [f64] {
         self.ws.invalidate();
-        if let Some(tr) = self.state_traj.as_mut() {
-            tr.break_segment();
-        }
-        self.y_start_ok = false;
+        self.rec.break_segments();
         &mut self.x
     }
 
-    /// The integrator's suggested next step (adaptive methods), for saving and restoring.
+    /// The integrator's suggested next step (adaptive methods).
     pub fn step_size(&self) -> f64 {
         self.ws.h
     }
@@ -369,17 +580,82 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
         }
     }
 
+    /// The complete stepping state (see [`SimulatorState`]).
+    pub fn snapshot(&self) -> SimulatorState {
+        SimulatorState {
+            t: self.t,
+            x: self.x.clone(),
+            u: self.u.clone(),
+            initialized: self.initialized,
+            stopped: self.stopped,
+            inputs_changed: self.inputs_changed,
+            integrator: self.ws.memory(),
+            events: self.events.memory(),
+            stats: self.stats,
+        }
+    }
+
+    /// [`snapshot`](Self::snapshot) into `s` without allocating (`s` from an earlier
+    /// snapshot of this simulator).
+    pub fn snapshot_into(&self, s: &mut SimulatorState) {
+        s.t = self.t;
+        s.x.copy_from_slice(&self.x);
+        s.u.copy_from_slice(&self.u);
+        s.initialized = self.initialized;
+        s.stopped = self.stopped;
+        s.inputs_changed = self.inputs_changed;
+        self.ws.memory_into(&mut s.integrator);
+        self.events.memory_into(&mut s.events);
+        s.stats = self.stats;
+    }
+
+    /// Restores a state taken with [`snapshot`](Self::snapshot) (sizes checked before anything
+    /// changes). Recorded trajectories get a break.
+    pub fn restore(&mut self, s: &SimulatorState) -> Result<()> {
+        let name = self.sys.name();
+        if s.x.len() != self.x.len() || s.u.len() != self.u.len() {
+            return Err(Error::invalid(
+                name,
+                format!(
+                    "saved state has {} states and {} inputs, the system {} and {}",
+                    s.x.len(),
+                    s.u.len(),
+                    self.x.len(),
+                    self.u.len()
+                ),
+            ));
+        }
+        if s.integrator.f0.len() != self.nc {
+            return Err(Error::invalid(
+                name,
+                "saved integrator memory does not match the system",
+            ));
+        }
+        self.events.restore(name, &s.events)?;
+        self.t = s.t;
+        self.x.copy_from_slice(&s.x);
+        self.u.copy_from_slice(&s.u);
+        self.initialized = s.initialized;
+        self.stopped = s.stopped;
+        self.inputs_changed = s.inputs_changed;
+        self.ws.restore_memory(&s.integrator);
+        self.stats = s.stats;
+        self.rec.break_segments();
+        Ok(())
+    }
+
     /// Ends the simulation and returns what was recorded.
     pub fn finish(mut self) -> Simulation {
-        if let (Some(tr), true) = (self.state_traj.as_mut(), self.initialized) {
+        if let (Some(tr), true) = (self.rec.state.as_mut(), self.initialized) {
             if tr.is_empty() {
                 tr.push_constant(self.t, self.t, &self.x);
             }
         }
-        if self.output_traj.as_ref().is_some_and(|t| t.is_empty()) && self.initialized {
-            let mut y = vec![0.0; self.ny];
+        if self.rec.output.as_ref().is_some_and(|t| t.is_empty()) && self.initialized {
+            let mut y = vec![0.0; self.rec.ny];
             if self.sys.output(self.t, &self.x, &self.u, &mut y).is_ok() {
-                self.output_traj
+                self.rec
+                    .output
                     .as_mut()
                     .unwrap()
                     .push_constant(self.t, self.t, &y);
@@ -387,11 +663,13 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
         }
         Simulation {
             state: self
-                .state_traj
+                .rec
+                .state
                 .take()
                 .unwrap_or_else(|| Trajectory::new(Frame::empty())),
             output: self
-                .output_traj
+                .rec
+                .output
                 .take()
                 .unwrap_or_else(|| Trajectory::new(Frame::empty())),
             stats: self.stats,
@@ -404,33 +682,60 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
     /// Takes the trajectories recorded so far, leaving empty ones (for long runs that stream).
     pub fn take_trajectories(&mut self) -> (Option<Trajectory>, Option<Trajectory>) {
         let s = self
-            .state_traj
+            .rec
+            .state
             .as_ref()
             .map(|t| Trajectory::new(t.frame().clone()));
         let o = self
-            .output_traj
+            .rec
+            .output
             .as_ref()
             .map(|t| Trajectory::new(t.frame().clone()));
         (
-            std::mem::replace(&mut self.state_traj, s),
-            std::mem::replace(&mut self.output_traj, o),
+            std::mem::replace(&mut self.rec.state, s),
+            std::mem::replace(&mut self.rec.output, o),
         )
+    }
+
+    /// Runs event passes at the current instant until none is needed.
+    fn run_instant(&mut self) -> Result<()> {
+        loop {
+            let r = self.pass()?;
+            if r.stop {
+                self.stopped = true;
+                return Ok(());
+            }
+            if !r.need_more {
+                return Ok(());
+            }
+        }
+    }
+
+    fn pass(&mut self) -> Result<PassReport> {
+        let mut obs = RecordJumps {
+            rec: &mut self.rec,
+            sys: &self.sys,
+        };
+        let r = self.events.pass(
+            &self.sys,
+            &self.opts,
+            self.t,
+            &mut self.x,
+            &self.u,
+            &mut self.stats,
+            &mut obs,
+        )?;
+        if r.jumped() {
+            self.ws.invalidate();
+            self.rec.y_start_ok = false;
+        }
+        Ok(r)
     }
 
     fn initialize(&mut self) -> Result<()> {
         self.initialized = true;
-        if self.nz > 0 {
-            self.eval_z_at_current()?;
-            let mut triggered: Vec<usize> =
-                (0..self.nz).filter(|&i| self.z_prev[i] < 0.0).collect();
-            if !triggered.is_empty() {
-                self.ensure_first_point()?;
-                self.fire_events(&mut triggered)?;
-            }
-        }
-        if !self.stopped {
-            self.discrete_hits_now()?;
-        }
+        self.events.begin(Pending::Initial);
+        self.run_instant()?;
         if let Some(r) = self.opts.realtime_rate {
             if r > 0.0 {
                 self.wall = Some((Instant::now(), self.t));
@@ -439,7 +744,8 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
         Ok(())
     }
 
-    /// Advances the simulation to `t_target` (or until an event handler stops it).
+    /// Advances the simulation to `t_target` (or until an event handler stops it). A target
+    /// within the hit tolerance of a sample hit is moved onto the hit, which is processed.
     pub fn advance_to(&mut self, t_target: f64) -> Result<Advance> {
         if !t_target.is_finite() || t_target < self.t {
             return Err(Error::invalid(
@@ -453,15 +759,19 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
         if self.stopped {
             return Ok(Advance::Stopped(self.t));
         }
+        let t_target = self.events.schedule().snap(t_target).max(self.t);
         if self.inputs_changed {
             self.inputs_changed = false;
-            self.input_change_events()?;
-            if self.stopped {
-                return Ok(Advance::Stopped(self.t));
+            if self.nz > 0 {
+                self.events.begin(Pending::Crossings);
+                self.run_instant()?;
+                if self.stopped {
+                    return Ok(Advance::Stopped(self.t));
+                }
             }
         }
         while self.t < t_target {
-            let t_hit = self.next_hit_time();
+            let t_hit = self.events.schedule().next_hit();
             let t_end = t_target.min(t_hit);
             if self.nc == 0 {
                 self.hold_until(t_end)?;
@@ -472,7 +782,8 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
                 return Ok(Advance::Stopped(self.t));
             }
             if self.t == t_hit {
-                self.discrete_hits_now()?;
+                self.events.begin(Pending::Crossings);
+                self.run_instant()?;
                 if self.stopped {
                     return Ok(Advance::Stopped(self.t));
                 }
@@ -492,201 +803,26 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
         }
     }
 
-    fn next_hit_time(&self) -> f64 {
-        let mut t = f64::INFINITY;
-        for (r, &k) in self.rates.iter().zip(&self.next_k) {
-            t = t.min(r.hit(k));
-        }
-        t
-    }
-
-    /// Processes the discrete updates of every rate that hits at the current time.
-    fn discrete_hits_now(&mut self) -> Result<()> {
-        self.hits.clear();
-        let t = self.t;
-        let tol = 1e-12 * t.abs().max(1.0);
-        for (j, (r, k)) in self.rates.iter().zip(self.next_k.iter_mut()).enumerate() {
-            if (r.hit(*k) - t).abs() <= tol {
-                self.hits.push(j);
-                *k += 1;
-            }
-        }
-        if self.hits.is_empty() {
-            return Ok(());
-        }
-        self.ensure_first_point()?;
-        self.stats.discrete_updates += 1;
-        let nd = self.nd;
-        let mut xd = vec![0.0; nd];
-        self.sys.update(t, &self.hits, &self.x, &self.u, &mut xd)?;
-        if let Some(i) = xd.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NotFinite {
-                system: self.sys.name().into(),
-                t,
-                what: "discrete update".into(),
-                detail: format!("element {i} ({}) is {}", self.coord(i), xd[i]),
-            });
-        }
-        self.break_trajectories();
-        self.x[..nd].copy_from_slice(&xd);
-        self.ws.invalidate();
-        if self.nz > 0 {
-            // A guard that the update made true fires now.
-            std::mem::swap(&mut self.z_prev, &mut self.z_tmp);
-            self.eval_z_at_current()?;
-            let mut triggered: Vec<usize> = (0..self.nz)
-                .filter(|&i| crossed(self.z_tmp[i], self.z_prev[i]))
-                .collect();
-            if !triggered.is_empty() {
-                self.fire_events(&mut triggered)?;
-            }
-        }
-        Ok(())
-    }
-
-    fn input_change_events(&mut self) -> Result<()> {
-        if self.nz == 0 {
-            return Ok(());
-        }
-        std::mem::swap(&mut self.z_prev, &mut self.z_tmp);
-        self.eval_z_at_current()?;
-        let mut triggered: Vec<usize> = (0..self.nz)
-            .filter(|&i| crossed(self.z_tmp[i], self.z_prev[i]))
-            .collect();
-        if !triggered.is_empty() {
-            self.ensure_first_point()?;
-            self.fire_events(&mut triggered)?;
-        }
-        Ok(())
-    }
-
-    fn coord(&self, i: usize) -> String {
-        self.sys
-            .state_frame()
-            .coordinates()
-            .get(i)
-            .cloned()
-            .unwrap_or_else(|| format!("x[{i}]"))
-    }
-
-    fn eval_z_at_current(&mut self) -> Result<()> {
-        self.stats.zero_crossing_evaluations += 1;
-        self.sys
-            .zero_crossings(self.t, &self.x, &self.u, &mut self.z_prev)?;
-        check_finite(self.sys.name(), self.t, "zero crossing", &self.z_prev)
-    }
-
-    /// Before a jump at the very start, record the pre-jump value as a zero-length piece so
-    /// that `eval(t0)` reads the initial state.
-    fn ensure_first_point(&mut self) -> Result<()> {
-        if self.state_traj.as_ref().is_some_and(|t| t.is_empty()) {
-            let t = self.t;
-            self.state_traj
-                .as_mut()
-                .unwrap()
-                .push_constant(t, t, &self.x);
-            self.sys.output(t, &self.x, &self.u, &mut self.y_tmp)?;
-            check_finite(self.sys.name(), t, "output", &self.y_tmp)?;
-            self.output_traj
-                .as_mut()
-                .unwrap()
-                .push_constant(t, t, &self.y_tmp);
-        }
-        Ok(())
-    }
-
-    fn break_trajectories(&mut self) {
-        if let Some(tr) = self.state_traj.as_mut() {
-            tr.break_segment();
-        }
-        if let Some(tr) = self.output_traj.as_mut() {
-            tr.break_segment();
-        }
-        self.y_start_ok = false;
-    }
-
-    /// Calls the event handler (iterating while it asks) and restarts the integrator.
-    fn fire_events(&mut self, triggered: &mut Vec<usize>) -> Result<()> {
-        let t = self.t;
-        let name = self.sys.name();
-        if t - self.last_event_t < self.opts.zeno_spacing {
-            self.zeno_count += 1;
-            if self.zeno_count > self.opts.max_zeno_events {
-                return Err(Error::Chattering {
-                    system: name.into(),
-                    t,
-                    message: format!("Zeno behaviour: more than {} consecutive events less than {:e} s apart (zero crossings {:?})", self.opts.max_zeno_events, self.opts.zeno_spacing, triggered),
-                });
-            }
-        } else {
-            self.zeno_count = 0;
-        }
-        self.last_event_t = t;
-        self.break_trajectories();
-        let mut passes = 0;
-        loop {
-            self.stats.events += 1;
-            let outcome = self.sys.handle_event(t, &mut self.x, &self.u, triggered)?;
-            if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
-                return Err(Error::NotFinite {
-                    system: name.into(),
-                    t,
-                    what: "state after event".into(),
-                    detail: format!("element {i} ({}) is {}", self.coord(i), self.x[i]),
-                });
-            }
-            if outcome.stop {
-                self.stopped = true;
-                break;
-            }
-            if !outcome.iterate {
-                break;
-            }
-            passes += 1;
-            if passes >= self.opts.max_event_iterations {
-                return Err(Error::Chattering {
-                    system: name.into(),
-                    t,
-                    message: format!("events keep firing at one instant: {} event passes, zero crossings {:?} stay triggered", passes, triggered),
-                });
-            }
-            self.eval_z_at_current()?;
-            triggered.clear();
-            triggered.extend((0..self.nz).filter(|&i| self.z_prev[i] <= 0.0));
-            if triggered.is_empty() {
-                break;
-            }
-        }
-        self.ws.invalidate();
-        if self.nz > 0 {
-            self.eval_z_at_current()?;
-        }
-        if self.sys.num_constraints() > 0 && self.opts.project_constraints {
-            self.project()?;
-        }
-        Ok(())
-    }
-
     /// Purely discrete (or no-state) systems: hold the state until `t_end`.
     fn hold_until(&mut self, t_end: f64) -> Result<()> {
-        let (t0, nd) = (self.t, self.nd);
-        self.piece.fill(0.0);
-        for i in 0..nd {
-            self.piece[i * COEFFS] = self.x[i];
+        let t0 = self.t;
+        if self.rec.on() {
+            self.rec.fill_constant(&self.x);
+            self.rec.record_piece(&self.sys, &self.u, t0, t_end)?;
         }
-        self.record_piece(t0, t_end)?;
         self.t = t_end;
         self.stats.steps += 1;
         if self.nz > 0 {
+            self.stats.zero_crossing_evaluations += 1;
             self.sys
                 .zero_crossings(t_end, &self.x, &self.u, &mut self.z_new)?;
-            self.stats.zero_crossing_evaluations += 1;
-            let mut triggered: Vec<usize> = (0..self.nz)
-                .filter(|&i| crossed(self.z_prev[i], self.z_new[i]))
-                .collect();
-            std::mem::swap(&mut self.z_prev, &mut self.z_new);
-            if !triggered.is_empty() {
-                self.fire_events(&mut triggered)?;
+            check_finite(self.sys.name(), t_end, "zero crossing", &self.z_new)?;
+            if self.events.any_crossed(&self.z_new) {
+                self.events.crossed_into(&self.z_new, &mut self.crossings);
+                self.events.begin_with_fallback(&self.crossings);
+                self.run_instant()?;
+            } else {
+                self.events.swap_reference(&mut self.z_new);
             }
         }
         Ok(())
@@ -696,7 +832,7 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
     fn step(&mut self, t_end: f64) -> Result<()> {
         let t0 = self.t;
         let accepted = integrators::step(
-            self.sys,
+            &self.sys,
             &self.opts,
             &mut self.ws,
             t0,
@@ -712,69 +848,51 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
             self.sys
                 .zero_crossings(t1, &self.ws.x_new, &self.u, &mut self.z_new)?;
             check_finite(self.sys.name(), t1, "zero crossing", &self.z_new)?;
-            if (0..self.nz).any(|i| crossed(self.z_prev[i], self.z_new[i])) {
-                let at_t1: Vec<usize> = (0..self.nz)
-                    .filter(|&i| crossed(self.z_prev[i], self.z_new[i]))
-                    .collect();
+            if self.events.any_crossed(&self.z_new) {
+                self.events.crossed_into(&self.z_new, &mut self.crossings);
                 let te = if self.opts.zero_crossings {
                     self.locate(t0, t1)?
                 } else {
                     t1
                 };
-                // State at te from the dense output.
-                self.fill_piece(t0, te, t1);
-                self.record_piece(t0, te)?;
+                if self.rec.on() {
+                    self.rec
+                        .fill_piece(&self.x, self.nd, &self.ws.dense, t0, te, t1);
+                    self.rec.record_piece(&self.sys, &self.u, t0, te)?;
+                }
                 self.dense_state(t0, t1, te);
                 self.x.copy_from_slice(&self.x_tmp);
                 self.t = te;
-                self.sys
-                    .zero_crossings(te, &self.x, &self.u, &mut self.z_new)?;
-                self.stats.zero_crossing_evaluations += 1;
-                let mut triggered: Vec<usize> = (0..self.nz)
-                    .filter(|&i| crossed(self.z_prev[i], self.z_new[i]))
-                    .collect();
-                if triggered.is_empty() {
-                    // The crossing was at the very end of the bracket: take t1's list.
-                    triggered = at_t1;
-                }
-                self.fire_events(&mut triggered)?;
+                self.ws.invalidate();
+                // The crossings at t1 stand in when none shows at te (a crossing at the very
+                // end of the bracket).
+                self.events.begin_with_fallback(&self.crossings);
+                self.run_instant()?;
                 return Ok(());
             }
         }
-        if self.state_traj.is_some() {
-            self.fill_piece(t0, t1, t1);
-            self.record_piece(t0, t1)?;
+        if self.rec.on() {
+            self.rec
+                .fill_piece(&self.x, self.nd, &self.ws.dense, t0, t1, t1);
+            self.rec.record_piece(&self.sys, &self.u, t0, t1)?;
         }
         std::mem::swap(&mut self.x, &mut self.ws.x_new);
         self.t = t1;
         self.ws.accept_fsal();
         if self.nz > 0 {
-            std::mem::swap(&mut self.z_prev, &mut self.z_new);
+            self.events.swap_reference(&mut self.z_new);
         }
-        if self.sys.num_constraints() > 0 && self.opts.project_constraints {
-            self.project()?;
-        }
-        Ok(())
-    }
-
-    /// Writes the state piece for `[t0, te]` (a sub-interval of the step `[t0, t1]`).
-    fn fill_piece(&mut self, t0: f64, te: f64, t1: f64) {
-        if self.state_traj.is_none() && self.output_traj.is_none() {
-            return;
-        }
-        let (nd, nc) = (self.nd, self.nc);
-        let r = if t1 > t0 { (te - t0) / (t1 - t0) } else { 1.0 };
-        self.piece.fill(0.0);
-        for i in 0..nd {
-            self.piece[i * COEFFS] = self.x[i];
-        }
-        for i in 0..nc {
-            let mut rp = 1.0;
-            for p in 0..COEFFS {
-                self.piece[(nd + i) * COEFFS + p] = self.ws.dense[i * COEFFS + p] * rp;
-                rp *= r;
+        if self.opts.project_constraints && self.sys.num_constraints() > 0 {
+            let tol = self.opts.constraint_tolerance;
+            if self
+                .events
+                .project(&self.sys, t1, &mut self.x, tol, &mut self.stats)?
+            {
+                self.ws.invalidate();
+                self.rec.y_start_ok = false;
             }
         }
+        Ok(())
     }
 
     /// `x_tmp = x(t)` on the current step's dense output.
@@ -782,22 +900,21 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
         let nd = self.nd;
         self.x_tmp[..nd].copy_from_slice(&self.x[..nd]);
         let th = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
-        integrators::eval_dense(&self.ws.dense, th, &mut self.x_tmp[nd..]);
+        eval_dense(&self.ws.dense, th, &mut self.x_tmp[nd..]);
     }
 
-    /// Locates the earliest zero crossing in the step `[t0, t1]` by the Illinois method on
-    /// the dense output; returns the first time (to the tolerance) at which it has happened.
+    /// Locates the earliest of the crossings in `self.crossings` in the step `[t0, t1]` by the
+    /// Illinois method on the dense output; returns the first time (to the tolerance) at
+    /// which it has happened.
     fn locate(&mut self, t0: f64, t1: f64) -> Result<f64> {
-        let candidates: Vec<usize> = (0..self.nz)
-            .filter(|&i| crossed(self.z_prev[i], self.z_new[i]))
-            .collect();
+        let candidates = &self.crossings;
         let g_of = |z: &[f64]| {
             candidates
                 .iter()
                 .map(|&i| z[i])
                 .fold(f64::INFINITY, f64::min)
         };
-        let (mut a, mut fa) = (t0, g_of(&self.z_prev));
+        let (mut a, mut fa) = (t0, g_of(self.events.reference()));
         let (mut b, mut fb) = (t1, g_of(&self.z_new));
         let tol = self
             .opts
@@ -820,7 +937,10 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
                     b - 0.5 * tol.min(b - a)
                 };
             }
-            self.dense_state(t0, t1, c);
+            let nd = self.nd;
+            self.x_tmp[..nd].copy_from_slice(&self.x[..nd]);
+            let th = if t1 > t0 { (c - t0) / (t1 - t0) } else { 1.0 };
+            eval_dense(&self.ws.dense, th, &mut self.x_tmp[nd..]);
             self.stats.zero_crossing_evaluations += 1;
             self.sys
                 .zero_crossings(c, &self.x_tmp, &self.u, &mut self.z_tmp)?;
@@ -855,127 +975,95 @@ impl<'a, S: System + ?Sized> Simulator<'a, S> {
         Ok(b)
     }
 
-    /// Records the piece in `self.piece` on `[ta, tb]` into the trajectories.
-    fn record_piece(&mut self, ta: f64, tb: f64) -> Result<()> {
-        let Some(st) = self.state_traj.as_mut() else {
-            return Ok(());
-        };
-        st.push_piece(ta, tb, &self.piece);
-        let ny = self.ny;
-        let n = self.x.len();
-        let name = self.sys.name();
-        let out = self.output_traj.as_mut().unwrap();
-        let dense = self.opts.recording == Recording::Dense;
-        let thetas: &[f64] = if dense {
-            &[0.0, 0.25, 0.5, 0.75, 1.0]
-        } else {
-            &[0.0, 1.0]
-        };
-        for (j, &th) in thetas.iter().enumerate() {
-            let yj = &mut self.y_samples[j * ny..(j + 1) * ny];
-            if j == 0 && self.y_start_ok {
-                yj.copy_from_slice(&self.y_start);
-                continue;
-            }
-            let t = ta + th * (tb - ta);
-            for i in 0..n {
-                let c = &self.piece[i * COEFFS..(i + 1) * COEFFS];
-                self.x_tmp[i] = crate::trajectory::horner(c, th);
-            }
-            self.sys.output(t, &self.x_tmp, &self.u, yj)?;
-            check_finite(name, t, "output", yj)?;
+    // -----------------------------------------------------------------------------------
+    // Model Exchange: the importer integrates; the simulator keeps the events.
+
+    /// Sets the time (Model Exchange: the importer's integrator moves it).
+    pub fn set_time(&mut self, t: f64) -> Result<()> {
+        if !t.is_finite() {
+            return Err(Error::invalid(
+                self.sys.name(),
+                format!("time {t} is not finite"),
+            ));
         }
-        let last = thetas.len() - 1;
-        let c = &mut self.y_piece;
-        c.fill(0.0);
-        if dense {
-            let vinv = quartic_fit();
-            for i in 0..ny {
-                let y0 = self.y_samples[i];
-                if (1..5).all(|j| self.y_samples[j * ny + i] == y0) {
-                    // Constant over the piece (e.g. a discrete output): keep it exact.
-                    c[i * COEFFS] = y0;
-                    continue;
-                }
-                for p in 0..5 {
-                    let mut s = 0.0;
-                    for (j, row) in vinv[p].iter().enumerate() {
-                        s += row * self.y_samples[j * ny + i];
-                    }
-                    c[i * COEFFS + p] = s;
-                }
-            }
-        } else {
-            for i in 0..ny {
-                c[i * COEFFS] = self.y_samples[i];
-                c[i * COEFFS + 1] = self.y_samples[ny + i] - self.y_samples[i];
-            }
-        }
-        out.push_piece(ta, tb, c);
-        self.y_start
-            .copy_from_slice(&self.y_samples[last * ny..(last + 1) * ny]);
-        self.y_start_ok = true;
+        self.t = t;
         Ok(())
     }
 
-    /// Gauss-Newton projection of `x_c` onto `phi(x) = 0`.
-    fn project(&mut self) -> Result<()> {
-        let sys = self.sys;
-        let (nd, nc, m) = (self.nd, self.nc, sys.num_constraints());
-        let tol = self.opts.constraint_tolerance;
-        let mut phi = vec![0.0; m];
-        let mut phi2 = vec![0.0; m];
-        let mut x2 = self.x.clone();
-        for _ in 0..20 {
-            sys.constraints(&self.x, &mut phi)?;
-            check_finite(sys.name(), self.t, "state constraint", &phi)?;
-            let norm = phi.iter().map(|p| p * p).sum::<f64>().sqrt();
-            if norm <= tol {
-                return Ok(());
-            }
-            self.stats.projections += 1;
-            // J = dphi/dx_c by central differences.
-            let mut j = nalgebra::DMatrix::<f64>::zeros(m, nc);
-            for c in 0..nc {
-                let xi = self.x[nd + c];
-                let h = f64::EPSILON.cbrt() * xi.abs().max(1.0);
-                x2.copy_from_slice(&self.x);
-                x2[nd + c] = xi + h;
-                sys.constraints(&x2, &mut phi2)?;
-                let mut col: Vec<f64> = phi2.clone();
-                x2[nd + c] = xi - h;
-                sys.constraints(&x2, &mut phi2)?;
-                for r in 0..m {
-                    col[r] = (col[r] - phi2[r]) / (2.0 * h);
-                    j[(r, c)] = col[r];
-                }
-            }
-            let jjt = &j * j.transpose();
-            let Some(l) = jjt.cholesky() else {
-                return Err(Error::ConstraintUnsatisfiable {
-                    system: sys.name().into(),
-                    t: self.t,
-                    residual: norm,
-                });
-            };
-            let lam = l.solve(&nalgebra::DVector::from_column_slice(&phi));
-            let dx = j.transpose() * lam;
-            for c in 0..nc {
-                self.x[nd + c] -= dx[c];
-            }
-            self.ws.invalidate();
+    /// The continuous states `x_c`, to set (Model Exchange).
+    pub fn continuous_states_mut(&mut self) -> &mut [f64] {
+        self.ws.invalidate();
+        let nd = self.nd;
+        &mut self.x[nd..]
+    }
+
+    /// Sets the held input without an event check (Model Exchange: the importer decides when
+    /// to look for events).
+    pub fn set_input_unchecked(&mut self, u: &[f64]) {
+        self.u.copy_from_slice(u);
+        self.ws.invalidate();
+    }
+
+    /// `xcdot = f(t, x, u)` at the current point.
+    pub fn derivatives(&mut self, xcdot: &mut [f64]) -> Result<()> {
+        self.stats.derivative_evaluations += 1;
+        self.sys.dynamics(self.t, &self.x, &self.u, xcdot)?;
+        check_finite(self.sys.name(), self.t, "derivative", xcdot)
+    }
+
+    /// The zero crossings at the current point.
+    pub fn zero_crossings(&mut self, z: &mut [f64]) -> Result<()> {
+        self.stats.zero_crossing_evaluations += 1;
+        self.sys.zero_crossings(self.t, &self.x, &self.u, z)?;
+        check_finite(self.sys.name(), self.t, "zero crossing", z)
+    }
+
+    /// Starts an event instant (Model Exchange Event Mode): `initial` for the initial event
+    /// iteration, else the crossings since the last accepted step fire.
+    pub fn begin_events(&mut self, initial: bool) {
+        if initial {
+            self.initialized = true;
         }
-        sys.constraints(&self.x, &mut phi)?;
-        let norm = phi.iter().map(|p| p * p).sum::<f64>().sqrt();
-        if norm <= tol * 10.0 {
-            Ok(())
+        self.events.begin(if initial {
+            Pending::Initial
         } else {
-            Err(Error::ConstraintUnsatisfiable {
-                system: sys.name().into(),
-                t: self.t,
-                residual: norm,
-            })
+            Pending::Crossings
+        });
+    }
+
+    /// One event pass at the current point (Model Exchange `fmi2NewDiscreteStates`).
+    pub fn event_pass(&mut self) -> Result<PassReport> {
+        let r = self.pass()?;
+        if r.stop {
+            self.stopped = true;
         }
+        Ok(r)
+    }
+
+    /// An accepted step of the importer's integrator ended at the current point: returns
+    /// whether Event Mode is needed (a crossing fired, or the state drifted off its
+    /// constraints when projection is on).
+    pub fn completed_integrator_step(&mut self) -> Result<bool> {
+        let mut enter = false;
+        if self.opts.project_constraints && self.sys.num_constraints() > 0 {
+            let r = self
+                .events
+                .constraint_residual(&self.sys, self.t, &self.x)?;
+            enter = r > self.opts.constraint_tolerance;
+        }
+        if self.nz > 0 {
+            self.stats.zero_crossing_evaluations += 1;
+            self.sys
+                .zero_crossings(self.t, &self.x, &self.u, &mut self.z_new)?;
+            check_finite(self.sys.name(), self.t, "zero crossing", &self.z_new)?;
+            enter |= self.events.accept_except_crossed(&self.z_new);
+        }
+        Ok(enter)
+    }
+
+    /// The time of the next sample hit, if any (Model Exchange `nextEventTime`).
+    pub fn next_event_time(&self) -> Option<f64> {
+        self.events.next_event_time()
     }
 }
 
@@ -997,25 +1085,6 @@ fn quartic_fit() -> &'static [[f64; 5]; 5] {
         }
         out
     })
-}
-
-/// Whether a zero crossing fired between two evaluations: it went from positive to `<= 0`, or
-/// from exactly zero (on the boundary, e.g. a start on the guard) to negative.
-#[inline]
-fn crossed(prev: f64, new: f64) -> bool {
-    (prev > 0.0 && new <= 0.0) || (prev == 0.0 && new < 0.0)
-}
-
-pub(crate) fn check_finite(system: &str, t: f64, what: &str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(Error::NotFinite {
-            system: system.into(),
-            t,
-            what: what.into(),
-            detail: format!("element {i} is {}", v[i]),
-        }),
-    }
 }
 
 fn check_options(name: &str, o: &SimulationOptions) -> Result<()> {

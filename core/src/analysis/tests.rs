@@ -360,3 +360,213 @@ fn a_final_step_cut_to_a_few_ulps_does_not_shrink_the_next_steps() {
     sim.advance_to(1.0).unwrap();
     assert!((sim.state()[0] - (-1.0f64).exp()).abs() < 1e-7);
 }
+
+/// A ball with a 0.1 s sampled counter of bounces and a sampled copy of the height: zero
+/// crossings, a sample rate and continuous states together.
+struct SampledBall;
+
+impl System for SampledBall {
+    fn name(&self) -> &str {
+        "SampledBall"
+    }
+    fn num_continuous_states(&self) -> usize {
+        2
+    }
+    fn num_discrete_states(&self) -> usize {
+        2
+    }
+    fn num_inputs(&self) -> usize {
+        0
+    }
+    fn num_outputs(&self) -> usize {
+        2
+    }
+    fn sample_times(&self) -> Vec<crate::SampleTime> {
+        vec![crate::SampleTime::periodic(0.1)]
+    }
+    fn initial_state(&self, _t0: f64, _u: &[f64], x: &mut [f64]) {
+        x.copy_from_slice(&[0.0, 0.0, 1.0, 0.0]);
+    }
+    fn dynamics(&self, _t: f64, x: &[f64], _u: &[f64], xdot: &mut [f64]) -> Result<()> {
+        xdot[0] = x[3];
+        xdot[1] = -9.81;
+        Ok(())
+    }
+    fn update(
+        &self,
+        _t: f64,
+        _hits: &[usize],
+        x: &[f64],
+        _u: &[f64],
+        xd: &mut [f64],
+    ) -> Result<()> {
+        // xd[0] counts hits, xd[1] samples the height.
+        xd[0] = x[0] + 1.0;
+        xd[1] = x[2];
+        Ok(())
+    }
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64]) -> Result<()> {
+        y[0] = x[0];
+        y[1] = x[1];
+        Ok(())
+    }
+    fn num_zero_crossings(&self) -> usize {
+        1
+    }
+    fn zero_crossings(&self, _t: f64, x: &[f64], _u: &[f64], z: &mut [f64]) -> Result<()> {
+        z[0] = x[2];
+        Ok(())
+    }
+    fn handle_event(
+        &self,
+        _t: f64,
+        x: &mut [f64],
+        _u: &[f64],
+        _triggered: &[usize],
+    ) -> Result<crate::EventOutcome> {
+        x[2] = 0.0;
+        x[3] *= -0.8;
+        Ok(crate::EventOutcome::default())
+    }
+}
+
+#[test]
+fn snapshot_and_restore_continue_bit_for_bit_with_the_step_size_memory() {
+    let opts = SimulationOptions {
+        recording: crate::Recording::Off,
+        ..SimulationOptions::with_tolerance(1e-8)
+    };
+    let mut a = crate::Simulator::new(SampledBall, 0.0, None, opts.clone()).unwrap();
+    a.advance_to(0.733).unwrap();
+    let saved = a.snapshot();
+    assert!(saved.integrator.h > 0.0);
+    a.advance_to(2.5).unwrap();
+    // A second simulator, elsewhere in its run, restored from the snapshot.
+    let mut b = crate::Simulator::new(SampledBall, 0.0, None, opts).unwrap();
+    b.advance_to(1.9).unwrap();
+    b.restore(&saved).unwrap();
+    assert_eq!(b.step_size(), saved.integrator.h);
+    b.advance_to(2.5).unwrap();
+    assert_eq!(a.state(), b.state());
+    assert_eq!(a.stats(), b.stats());
+    // Restoring into the same simulator and going again gives the same numbers too.
+    let mut into = a.snapshot();
+    a.restore(&saved).unwrap();
+    a.advance_to(2.5).unwrap();
+    a.snapshot_into(&mut into);
+    assert_eq!(into.x, b.state());
+    // A snapshot of another system is refused with a message.
+    let other = crate::Simulator::new(
+        scalar("decay", |_, x| -x),
+        0.0,
+        Some(&[1.0]),
+        SimulationOptions::default(),
+    )
+    .unwrap();
+    let e = b.restore(&other.snapshot()).unwrap_err();
+    assert!(e.to_string().contains("saved state has 1 states"), "{e}");
+}
+
+#[test]
+fn a_sample_hit_at_a_communication_point_is_applied_once() {
+    // Advancing in pieces that end on the hits counts each hit once: 0, 0.1, ..., 1.0.
+    let opts = SimulationOptions::with_tolerance(1e-9);
+    let mut sim = crate::Simulator::new(SampledBall, 0.0, None, opts.clone()).unwrap();
+    for k in 1..=10 {
+        sim.advance_to(k as f64 * 0.1).unwrap();
+    }
+    assert_eq!(sim.state()[0], 11.0);
+    let one = simulate(&SampledBall, (0.0, 1.0), None, &opts).unwrap();
+    assert_eq!(one.final_state[0], 11.0);
+    assert_eq!(one.final_state[..2], sim.state()[..2]);
+}
+
+#[test]
+fn communication_points_a_few_ulps_off_a_hit_see_the_same_discrete_values() {
+    // fmpy lands on t = 4 exactly; an accumulating master a few ulps either side. Every one
+    // must take the hit at 4 and read the same discrete state there.
+    let opts = SimulationOptions::with_tolerance(1e-9);
+    let read = |points: &[f64]| {
+        let mut sim = crate::Simulator::new(SampledBall, 0.0, None, opts.clone()).unwrap();
+        let mut out = Vec::new();
+        for &t in points {
+            sim.advance_to(t).unwrap();
+            out.push((sim.state()[0], sim.state()[1]));
+        }
+        out
+    };
+    let exact: Vec<f64> = (1..=400).map(|k| k as f64 * 0.01).collect();
+    let mut acc = Vec::new();
+    let mut t = 0.0;
+    for _ in 0..400 {
+        t += 0.01;
+        acc.push(t);
+    }
+    assert_ne!(acc[399], 4.0);
+    let low: Vec<f64> = exact
+        .iter()
+        .map(|t| t * (1.0 - 4.0 * f64::EPSILON))
+        .collect();
+    let high: Vec<f64> = exact
+        .iter()
+        .map(|t| t * (1.0 + 4.0 * f64::EPSILON))
+        .collect();
+    let reference = read(&exact);
+    assert_eq!(reference[399].0, 41.0);
+    for other in [read(&acc), read(&low), read(&high)] {
+        for (k, (a, b)) in other.iter().zip(&reference).enumerate() {
+            // The same hits in the same communication steps; the sampled height differs only
+            // by the integration error (steps are cut at different points).
+            assert_eq!(a.0, b.0, "hit count after step {k}");
+            assert!(
+                (a.1 - b.1).abs() < 1e-7,
+                "sampled height after step {k}: {a:?} {b:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn model_exchange_driving_gives_the_simulators_events() {
+    // An importer integrating with its own fixed-step method, calling the event passes the
+    // way an FMI master does, sees the same bounces and sample hits as the simulator.
+    let opts = SimulationOptions::with_tolerance(1e-10);
+    let mut me = crate::Simulator::new(SampledBall, 0.0, None, opts.clone()).unwrap();
+    me.begin_events(true);
+    loop {
+        let r = me.event_pass().unwrap();
+        if !r.need_more {
+            break;
+        }
+    }
+    let h = 1e-4;
+    let mut bounces = 0;
+    let mut xdot = [0.0; 2];
+    while me.time() < 1.0 {
+        let t_next = me.next_event_time().unwrap_or(f64::INFINITY);
+        let t1 = (me.time() + h).min(t_next).min(1.0);
+        // Exact step of the ball's flight (constant gravity).
+        let dt = t1 - me.time();
+        me.derivatives(&mut xdot).unwrap();
+        let (q, v) = (me.state()[2], me.state()[3]);
+        let xc = me.continuous_states_mut();
+        xc[0] = q + v * dt - 0.5 * 9.81 * dt * dt;
+        xc[1] = v - 9.81 * dt;
+        me.set_time(t1).unwrap();
+        let crossing = me.completed_integrator_step().unwrap();
+        if crossing || t1 == t_next {
+            me.begin_events(false);
+            loop {
+                let r = me.event_pass().unwrap();
+                bounces += usize::from(r.fired);
+                if !r.need_more {
+                    break;
+                }
+            }
+        }
+    }
+    let native = simulate(&SampledBall, (0.0, 1.0), None, &opts).unwrap();
+    assert_eq!(me.state()[0], native.final_state[0]);
+    assert_eq!(bounces as u64, native.stats.events);
+    assert!((me.state()[2] - native.final_state[2]).abs() < 0.05);
+}
