@@ -8,6 +8,6 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out="${1:-out}"
-cargo run --release --quiet -p drake-fmu --bin drake -- demo --out-dir "$out"
+cargo run --release --quiet -p drake-cli --bin drake -- demo --out-dir "$out"
 cargo run --release --quiet -p drake-examples --bin demo -- "$out/native"
 echo "[main] results in $out/"

@@ -103,7 +103,7 @@ fn env() -> &'static Env {
                     "--quiet",
                     "--release",
                     "-p",
-                    "drake-fmu",
+                    "drake-cli",
                     "--bin",
                     "drake",
                     "--",
@@ -561,7 +561,7 @@ fn c_caller_through_the_official_headers() {
         .split(' ')
         .map(|s| s.parse().unwrap())
         .collect();
-    use drake_fmu::export::ffi::{fmi2CallbackFunctions, fmi2EventInfo};
+    use drake_fmi::fmi2::{fmi2CallbackFunctions, fmi2EventInfo};
     assert_eq!(sizes[0], std::mem::size_of::<fmi2CallbackFunctions>());
     assert_eq!(sizes[1], std::mem::size_of::<fmi2EventInfo>());
     let mut steps = 0;
@@ -926,7 +926,7 @@ fn saturated_plant_and_controller_fmus_in_feedback() {
                 "--quiet",
                 "--release",
                 "-p",
-                "drake-fmu",
+                "drake-cli",
                 "--bin",
                 "drake",
                 "--",

@@ -217,7 +217,7 @@ pub fn drake_bin() -> PathBuf {
     if !*built {
         let release = dir.file_name().is_some_and(|n| n == "release");
         let mut c = Command::new(std::env::var("CARGO").unwrap_or("cargo".into()));
-        c.args(["build", "--quiet", "-p", "drake-fmu", "--bin", "drake"]);
+        c.args(["build", "--quiet", "-p", "drake-cli", "--bin", "drake"]);
         if release {
             c.arg("--release");
         }

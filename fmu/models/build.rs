@@ -32,13 +32,13 @@ fn main() {
         row
     );
     let mut code = format!(
-        "drake_fmu::export_fmu!({}, {}, drake_fmu::export::FmuOptions {{ model_name: Some({:?}.to_string()), ..{} }});\n",
+        "drake_fmu_export::export_fmu!({}, {}, drake_fmu_export::FmuOptions {{ model_name: Some({:?}.to_string()), ..{} }});\n",
         row[1],
         row[2],
         row[0],
         row.get(3)
             .map(String::as_str)
-            .unwrap_or("drake_fmu::export::FmuOptions::default()")
+            .unwrap_or("drake_fmu_export::FmuOptions::default()")
     );
     code.push_str(&format!(
         "/// The model this build exports.\npub const MODEL: &str = {:?};\n",

@@ -1,11 +1,13 @@
-//! # drake-fmu: FMI 2.0 both ways
+//! # drake-fmu: FMUs run from Rust
 //!
-//! Export: any [`drake_core::System`] becomes an FMU (Model Exchange and Co-Simulation in one
-//! binary) with one line in a `cdylib` crate, [`export_fmu!`], and `drake export` packages it.
-//! See [`export`].
+//! - [`import`]: any FMU (ours or another tool's) opened, loaded and made a
+//!   [`System`](drake_core::System);
+//! - [`master`]: the co-simulation algorithm over Co-Simulation FMUs and native systems;
+//! - [`ssp`]: SSP 1.0 files into co-simulations and back.
+//!
+//! Exporting a system as an FMU is the job of `drake-fmu-export` (all an FMU binary links);
+//! the `drake` command is `drake-cli`.
 
-pub mod cli;
-pub mod export;
 pub mod import;
 pub mod master;
 pub mod ssp;

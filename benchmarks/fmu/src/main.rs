@@ -93,7 +93,7 @@ fn main() {
             "--quiet",
             "--release",
             "-p",
-            "drake-fmu",
+            "drake-cli",
             "--bin",
             "drake",
             "--",

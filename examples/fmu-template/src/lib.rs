@@ -79,4 +79,4 @@ impl System for FirstOrderLag {
     }
 }
 
-drake_fmu::export_fmu!(FirstOrderLag, FirstOrderLag::default());
+drake_fmu_export::export_fmu!(FirstOrderLag, FirstOrderLag::default());

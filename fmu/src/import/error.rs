@@ -98,7 +98,8 @@ impl Error {
         matches!(self, Error::Call { status, .. } if *status == "fmi2Discard")
     }
 
-    pub(crate) fn file(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+    /// A file that could not be read or written ([`Error::File`]).
+    pub fn file(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
         Error::File {
             path: path.into(),
             message: message.into(),

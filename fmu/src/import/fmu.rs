@@ -10,30 +10,7 @@ use super::error::{Error, Result};
 use super::instance::{Instance, InstanceOptions};
 use super::library::{FmuLibrary, Needs};
 
-/// The FMI interface of an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Interface {
-    /// Model Exchange: the master integrates.
-    ModelExchange,
-    /// Co-Simulation: the FMU steps itself.
-    CoSimulation,
-}
-
-impl Interface {
-    /// The name as in the standard ("ModelExchange", "CoSimulation").
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Interface::ModelExchange => "ModelExchange",
-            Interface::CoSimulation => "CoSimulation",
-        }
-    }
-}
-
-impl std::fmt::Display for Interface {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
+pub use drake_fmi::Interface;
 
 /// The platform folder of this build (`binaries/<platform>/`).
 pub const PLATFORM: &str = if cfg!(all(target_os = "linux", target_pointer_width = "64")) {

@@ -684,7 +684,7 @@ impl Instance {
             self,
             "fmi2GetRealStatus",
             cs.get_real_status,
-            (self.c, ffi::LAST_SUCCESSFUL_TIME, &mut v)
+            (self.c, fmi2LastSuccessfulTime, &mut v)
         )?;
         Ok(v)
     }
@@ -697,7 +697,7 @@ impl Instance {
             self,
             "fmi2GetBooleanStatus",
             cs.get_boolean_status,
-            (self.c, ffi::TERMINATED, &mut v)
+            (self.c, fmi2Terminated, &mut v)
         )?;
         Ok(v != 0)
     }

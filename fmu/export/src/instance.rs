@@ -18,13 +18,7 @@ use super::state::{Reader, Writer};
 use super::FmuOptions;
 
 /// Which interface an instance was created for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Interface {
-    /// Model Exchange.
-    ModelExchange,
-    /// Co-Simulation.
-    CoSimulation,
-}
+pub use drake_fmi::Interface;
 
 /// A failed call: the status to return, the message to log, and the phase to enter
 /// (`None`: the instance is unchanged).

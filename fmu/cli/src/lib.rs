@@ -1,5 +1,12 @@
-//! The `drake` command-line tool: one module per subcommand.
+//! # drake-cli: the `drake` command-line tool
+//!
+//! One module per subcommand; [`package`] builds a model's `cdylib` and zips the `.fmu`
+//! (`drake export`). Errors are reported with `anyhow` (with context naming the file or
+//! model); [`package::PackageError`] is the library's one error type.
 
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
 use clap::{Parser, Subcommand};
 
 pub mod animate;
@@ -7,8 +14,22 @@ pub mod compose;
 pub mod demo;
 pub mod export;
 pub mod info;
+pub mod package;
 pub mod simulate;
 pub mod validate;
+
+/// The drake workspace: `given`, or by default the one this tool was built from (the
+/// examples, `fmu/models`, `examples/urdf` live there).
+pub fn workspace(given: Option<&Path>) -> anyhow::Result<PathBuf> {
+    match given {
+        Some(w) => Ok(w.to_path_buf()),
+        None => Ok(Path::new(env!("CARGO_MANIFEST_DIR"))
+            .ancestors()
+            .nth(2)
+            .context("the workspace of this build")?
+            .to_path_buf()),
+    }
+}
 
 /// The drake toolbox's command-line tool.
 #[derive(Parser, Debug)]

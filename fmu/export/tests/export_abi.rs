@@ -7,10 +7,10 @@ use std::os::raw::c_int;
 use std::ptr::null_mut;
 
 use drake_core::{EventOutcome, Result, SampleTime, System};
-use drake_fmu::export::abi;
-use drake_fmu::export::ffi::*;
-use drake_fmu::export::layout::Layout;
-use drake_fmu::export::{Exported, FmuOptions};
+use drake_fmu_export::abi;
+use drake_fmu_export::ffi::*;
+use drake_fmu_export::layout::Layout;
+use drake_fmu_export::{Exported, FmuOptions};
 
 /// A falling point that bounces at 0 (guard -> handler flips v), asks for a second event pass
 /// once (iterate), stops when the flipped speed is below 1, and panics when x exceeds 100.

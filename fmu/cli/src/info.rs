@@ -9,8 +9,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::import::{Fmu, Interface};
-use crate::ssp::Ssp;
+use drake_fmu::import::{Fmu, Interface};
+use drake_fmu::ssp::Ssp;
 use drake_xml::fmi2::{Causality, VariableKind};
 
 /// Arguments of `drake info`.

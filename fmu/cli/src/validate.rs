@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use crate::import::{entry_names, Fmu, Interface, LIBRARY_SUFFIX, PLATFORM};
-use crate::ssp::Ssp;
+use drake_fmu::import::{entry_names, Fmu, Interface, LIBRARY_SUFFIX, PLATFORM};
+use drake_fmu::ssp::Ssp;
 use drake_xml::{Problem, Severity};
 
 /// Arguments of `drake validate`.

@@ -12,7 +12,7 @@
 //! `animate` binary (`cargo run --release -p drake-examples --bin animate` in the workspace),
 //! which knows every example; the first such run builds it.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 
 use anyhow::{bail, Context};
@@ -83,13 +83,7 @@ fn parse_x0(s: &str) -> anyhow::Result<Vec<f64>> {
 
 /// Runs `drake animate`.
 pub fn run(args: &AnimateArgs) -> anyhow::Result<()> {
-    let workspace = match &args.workspace {
-        Some(w) => w.clone(),
-        None => Path::new(env!("CARGO_MANIFEST_DIR"))
-            .parent()
-            .context("the workspace of this build")?
-            .to_path_buf(),
-    };
+    let workspace = crate::workspace(args.workspace.as_deref())?;
     let size = parse_size(&args.size)?;
     let x0 = args.x0.as_deref().map(parse_x0).transpose()?;
     let plane = Plane::parse(&args.plane)

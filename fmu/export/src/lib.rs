@@ -1,5 +1,9 @@
-//! FMI 2.0 export: every [`System`] becomes a Functional Mock-up Unit for Model Exchange and
-//! Co-Simulation in one binary.
+//! # drake-fmu-export: FMI 2.0 export
+//!
+//! Every [`System`] becomes a Functional Mock-up Unit for Model Exchange and Co-Simulation in
+//! one binary. This crate is all an FMU binary links besides the model: it depends on
+//! `drake-core`, `drake-xml` (the model description) and `drake-fmi` (the C types, re-exported
+//! as [`ffi`]) only. Building and zipping the `.fmu` is `drake export` (`drake-cli`).
 //!
 //! - [`abi`]: the 44 C functions, written once, generic in the model;
 //! - [`export_fmu!`](crate::export_fmu): monomorphises them for one system type under the
@@ -9,8 +13,7 @@
 //! - [`instance`]: one instance: Model Exchange event iteration, Co-Simulation stepping with
 //!   the core simulator, directional derivatives, saved states;
 //! - [`fsm`]: the call-sequence state machine as a table;
-//! - [`state`]: the byte format of saved states;
-//! - [`package`]: building the cdylib and zipping the `.fmu` (used by `drake export`).
+//! - [`state`]: the byte format of saved states.
 //!
 //! # Semantics
 //!
@@ -36,13 +39,14 @@
 
 pub mod abi;
 pub mod description;
-pub mod ffi;
 pub mod fsm;
 pub mod instance;
 pub mod layout;
-pub mod package;
 mod shared;
 pub mod state;
+
+/// The FMI 2.0 C types ([`drake_fmi::fmi2`]), which the functions of [`export_fmu!`] use.
+pub use drake_fmi::fmi2 as ffi;
 
 use drake_core::{SimulationOptions, System};
 
@@ -133,7 +137,7 @@ pub trait Exported: 'static {
 ///     }
 /// }
 ///
-/// drake_fmu::export_fmu!(Decay, Decay::default());
+/// drake_fmu_export::export_fmu!(Decay, Decay::default());
 /// # fn main() {}
 /// ```
 ///
@@ -141,17 +145,17 @@ pub trait Exported: 'static {
 #[macro_export]
 macro_rules! export_fmu {
     ($ty:ty, $ctor:expr) => {
-        $crate::export_fmu!($ty, $ctor, $crate::export::FmuOptions::default());
+        $crate::export_fmu!($ty, $ctor, $crate::FmuOptions::default());
     };
     ($ty:ty, $ctor:expr, $options:expr) => {
         #[doc(hidden)]
         pub struct __DrakeFmuModel;
-        impl $crate::export::Exported for __DrakeFmuModel {
+        impl $crate::Exported for __DrakeFmuModel {
             type System = $ty;
             fn new() -> $ty {
                 $ctor
             }
-            fn options() -> $crate::export::FmuOptions {
+            fn options() -> $crate::FmuOptions {
                 $options
             }
         }
@@ -168,8 +172,8 @@ macro_rules! __export_fmu_functions {
         mod __drake_fmu_exports {
             use super::*;
             use ::std::os::raw::{c_char, c_int};
-            use $crate::export::abi;
-            use $crate::export::ffi::*;
+            use $crate::abi;
+            use $crate::ffi::*;
             type M = $m;
 
             #[no_mangle]

@@ -6,12 +6,12 @@
 //! drake export --manifest-path my_model/Cargo.toml   # a user's cdylib crate with export_fmu!
 //! ```
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use clap::Args;
 
-use crate::export::package;
+use crate::package;
 
 /// The table of exported examples (`fmu/models/models.txt`).
 pub const MODELS_TABLE: &str = include_str!("../../models/models.txt");
@@ -87,13 +87,7 @@ pub fn run(args: &ExportArgs) -> anyhow::Result<()> {
             bail!("unknown example '{m}' (known: {})", known.join(", "));
         }
     }
-    let workspace = match &args.workspace {
-        Some(w) => w.clone(),
-        None => Path::new(env!("CARGO_MANIFEST_DIR"))
-            .parent()
-            .context("the workspace of this build")?
-            .to_path_buf(),
-    };
+    let workspace = crate::workspace(args.workspace.as_deref())?;
     let manifest = workspace.join("fmu/models/Cargo.toml");
     if !manifest.is_file() {
         bail!("{} not found: pass --workspace", manifest.display());

@@ -21,11 +21,11 @@ use clap::{Args, ValueEnum};
 
 use drake_core::{Frame, PlotOptions, SimulationOptions, Simulator, Trajectory};
 
-use crate::import::{
+use drake_fmu::import::{
     guard, Fmu, FmuSystem, FmuSystemOptions, InstanceOptions, Interface, StartValue,
 };
-use crate::master::{CoSimulation, FmuUnit, LoopSolver, MasterOptions, Order, StepControl};
-use crate::ssp::Ssp;
+use drake_fmu::master::{CoSimulation, FmuUnit, LoopSolver, MasterOptions, Order, StepControl};
+use drake_fmu::ssp::Ssp;
 
 /// The interface to simulate an FMU with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -257,8 +257,7 @@ pub struct Progress {
 impl Progress {
     /// A bar for `[t0, tf]`.
     pub fn new(t0: f64, tf: f64, enabled: bool) -> Self {
-        // SAFETY: isatty only inspects the file descriptor.
-        let tty = unsafe { libc::isatty(2) } == 1;
+        let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
         Progress {
             t0,
             tf,
@@ -552,7 +551,7 @@ fn simulate_fmu(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
             let r = m.run(&opts, &mut |t, y| {
                 progress.update(t);
                 results.push(t, y).map_err(|e| {
-                    crate::import::Error::file(
+                    drake_fmu::import::Error::file(
                         args.output.clone().unwrap_or_default(),
                         e.to_string(),
                     )
@@ -707,7 +706,7 @@ fn simulate_ssp(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
     let r = m.run(&opts, &mut |t, y| {
         progress.update(t);
         results.push(t, y).map_err(|e| {
-            crate::import::Error::file(args.output.clone().unwrap_or_default(), e.to_string())
+            drake_fmu::import::Error::file(args.output.clone().unwrap_or_default(), e.to_string())
         })
     });
     progress.done();

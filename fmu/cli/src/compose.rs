@@ -13,8 +13,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 
-use crate::import::Fmu;
-use crate::ssp::{pair_ports, SspWriter};
+use drake_fmu::import::Fmu;
+use drake_fmu::ssp::{pair_ports, SspWriter};
 
 /// How to couple.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

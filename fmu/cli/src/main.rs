@@ -1,0 +1,5 @@
+//! The `drake` command-line tool (see [`drake_cli`]).
+
+fn main() -> anyhow::Result<()> {
+    drake_cli::main()
+}
