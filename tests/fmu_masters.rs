@@ -19,6 +19,8 @@
 //!
 //! Values at an event instant are compared as right limits (after the event iteration).
 
+#![forbid(unsafe_code)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;

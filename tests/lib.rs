@@ -1,1 +1,3 @@
 //! Cross-crate test helpers.
+
+#![forbid(unsafe_code)]

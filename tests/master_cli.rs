@@ -1,6 +1,8 @@
 //! The `drake` CLI's master subcommands on good and bad FMUs: `simulate` (CSV, plot, results
 //! kept on failure, a crash reported with the FMU function), `info`, `validate`, `compose`.
 
+#![forbid(unsafe_code)]
+
 #[path = "master_support.rs"]
 mod support;
 

@@ -2,6 +2,8 @@
 //! retries, step-size control, errors mid-run, and FMUs mixed with native systems (in the
 //! master and in a core diagram).
 
+#![forbid(unsafe_code)]
+
 #[path = "master_support.rs"]
 mod support;
 

@@ -3,6 +3,8 @@
 //! host to provide libpython), fmpy's own container FMU, and the plain-C fixtures as
 //! Co-Simulation and as Model Exchange (fmpy integrates with its own CVode).
 
+#![forbid(unsafe_code)]
+
 #[path = "master_support.rs"]
 mod support;
 

@@ -1,6 +1,8 @@
 //! Importing FMUs: loading, instances, `FmuSystem` for Model Exchange and Co-Simulation, and
 //! the errors of bad FMUs. Fixture FMUs are plain C (tests/fixtures/fmus), compiled here.
 
+#![forbid(unsafe_code)]
+
 #[path = "master_support.rs"]
 mod support;
 

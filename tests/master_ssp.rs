@@ -1,6 +1,8 @@
 //! SSP: files written from Rust (and by `drake compose`) read back into our master, and run
 //! in fmpy's `simulate_ssp` and in ecos, with results compared to our master's.
 
+#![forbid(unsafe_code)]
+
 #[path = "master_support.rs"]
 mod support;
 

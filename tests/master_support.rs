@@ -1,6 +1,7 @@
 //! Shared helpers of the master's tests (`tests/master_*.rs`): building the C fixture FMUs of
 //! `tests/fixtures/fmus` with the system C compiler, the Python harness, CSV reading.
 #![allow(dead_code)]
+#![forbid(unsafe_code)]
 
 use std::collections::HashMap;
 use std::io::Write;

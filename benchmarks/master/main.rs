@@ -14,6 +14,8 @@
 //! /dev/shm. 1 s at a 1 ms
 //! communication step: 1000 steps.
 
+#![forbid(unsafe_code)]
+
 #[path = "../../tests/master_support.rs"]
 mod support;
 

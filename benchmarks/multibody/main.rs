@@ -19,6 +19,8 @@
 //! Simulation: ours Dormand-Prince 5(4) at `rtol = atol = 1e-8`, no recording; pydrake
 //! runge_kutta5 at target accuracy 1e-8 (max step 0.1), both from `x0 = [1, 0.5, 0, 0]`.
 
+#![forbid(unsafe_code)]
+
 use drake_core::multibody::RigidBodyPlant;
 use drake_core::{simulate, Recording, SimulationOptions};
 use nalgebra::DMatrix;

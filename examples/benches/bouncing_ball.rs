@@ -14,6 +14,8 @@
 //! given, or else from the snapshot `benchmarks/python/pydrake_bench.reference.json`
 //! (another run on a machine of this project, marked as such).
 
+#![forbid(unsafe_code)]
+
 use drake_core::{simulate, Recording, SimulationOptions};
 use drake_examples::bouncing_ball::{analytic, BouncingBall, G};
 use std::hint::black_box;

@@ -5,6 +5,8 @@
 //! from `benchmarks/python/pydrake_bench.py`, run by this benchmark when `target/pyenv` exists
 //! (`scripts/python-env.sh` makes it); otherwise those columns are empty.
 
+#![forbid(unsafe_code)]
+
 use drake_core::{simulate, Integrator, Recording, SimulationOptions, System};
 use drake_examples::pendulum::Pendulum;
 use drake_examples::SimpleCt;

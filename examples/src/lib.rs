@@ -2,6 +2,8 @@
 //!
 //! Each example is a [`drake_core::System`] that simulates natively and exports as an FMU.
 
+#![forbid(unsafe_code)]
+
 pub mod simple;
 
 pub use simple::{SimpleCt, SimpleDt, SimpleMixed};

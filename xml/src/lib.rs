@@ -99,6 +99,7 @@
 //! ```
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod datetime;
 mod dom;

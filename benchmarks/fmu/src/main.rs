@@ -11,6 +11,8 @@
 //! Needs `cc`, and target/pyenv (scripts/python-env.sh) for fmpy and its C headers.
 //! Environment: DRAKE_PYTHON (the interpreter), BENCH_RUNS (C caller runs, default 50).
 
+#![forbid(unsafe_code)]
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -17,6 +17,8 @@
 //! (`Acrobot`, `CartPole`, `FourBar`, `Iiwa7`, `Pendulum`, `ThreeLinkArm`), which start from
 //! `drake_core::visualization::demo_state` (0.5 rad on every revolute joint) unless `--x0` is given.
 
+#![forbid(unsafe_code)]
+
 use drake_core::visualization::{
     animate_to_file, animate_urdf, AnimationOptions, AnimationSummary, Color, Plane, Visualizer,
 };

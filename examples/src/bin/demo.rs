@@ -3,6 +3,8 @@
 //!
 //! `demo [OUT_DIR]` (default `out`).
 
+#![forbid(unsafe_code)]
+
 use drake_core::{simulate, PlotOptions, PlotStyle, SimulationOptions, System};
 use drake_examples::saturated_loop::{saturated_loop, saturated_sine};
 use drake_examples::{SimpleCt, SimpleDt, SimpleMixed};

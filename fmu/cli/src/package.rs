@@ -140,7 +140,7 @@ pub fn generate_description(
     let write: libloading::Symbol<WriteFn> = unsafe { lib.get(b"drakeFmuWriteModelDescription\0") }
         .map_err(|e| {
             lib_err(format!(
-                "{e} (is `drake_fmu::export_fmu!` invoked in the crate?)"
+                "{e} (is `drake_fmu_export::export_fmu!` invoked in the crate?)"
             ))
         })?;
     let path = CString::new(out.to_string_lossy().as_bytes()).unwrap();

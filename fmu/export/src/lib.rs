@@ -191,6 +191,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 cats: *const fmi2String,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_debug_logging::<M>(c, on, n, cats) }
             }
             #[no_mangle]
@@ -203,10 +204,12 @@ macro_rules! __export_fmu_functions {
                 visible: fmi2Boolean,
                 logging: fmi2Boolean,
             ) -> fmi2Component {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::instantiate::<M>(name, ty, guid, res, f, visible, logging) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::free_instance::<M>(c) }
             }
             #[no_mangle]
@@ -218,22 +221,27 @@ macro_rules! __export_fmu_functions {
                 sd: fmi2Boolean,
                 t1: fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::setup_experiment::<M>(c, td, tol, t0, sd, t1) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::enter_initialization_mode::<M>(c) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::exit_initialization_mode::<M>(c) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::terminate::<M>(c) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::reset::<M>(c) }
             }
             #[no_mangle]
@@ -243,6 +251,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *mut fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_real::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -252,6 +261,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *mut fmi2Integer,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_integer::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -261,6 +271,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *mut fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_boolean::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -270,6 +281,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *mut fmi2String,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_string::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -279,6 +291,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *const fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_real::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -288,6 +301,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *const fmi2Integer,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_integer::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -297,6 +311,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *const fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_boolean::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -306,6 +321,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *const fmi2String,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_string::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -313,6 +329,7 @@ macro_rules! __export_fmu_functions {
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_fmu_state::<M>(c, s) }
             }
             #[no_mangle]
@@ -320,6 +337,7 @@ macro_rules! __export_fmu_functions {
                 c: fmi2Component,
                 s: fmi2FMUstate,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_fmu_state::<M>(c, s) }
             }
             #[no_mangle]
@@ -327,6 +345,7 @@ macro_rules! __export_fmu_functions {
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::free_fmu_state::<M>(c, s) }
             }
             #[no_mangle]
@@ -335,6 +354,7 @@ macro_rules! __export_fmu_functions {
                 s: fmi2FMUstate,
                 size: *mut usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::serialized_fmu_state_size::<M>(c, s, size) }
             }
             #[no_mangle]
@@ -344,6 +364,7 @@ macro_rules! __export_fmu_functions {
                 b: *mut fmi2Byte,
                 size: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::serialize_fmu_state::<M>(c, s, b, size) }
             }
             #[no_mangle]
@@ -353,6 +374,7 @@ macro_rules! __export_fmu_functions {
                 size: usize,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::deserialize_fmu_state::<M>(c, b, size, s) }
             }
             #[no_mangle]
@@ -365,10 +387,12 @@ macro_rules! __export_fmu_functions {
                 dk: *const fmi2Real,
                 du: *mut fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_directional_derivative::<M>(c, vu, nu, vk, nk, dk, du) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::enter_event_mode::<M>(c) }
             }
             #[no_mangle]
@@ -376,10 +400,12 @@ macro_rules! __export_fmu_functions {
                 c: fmi2Component,
                 info: *mut fmi2EventInfo,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::new_discrete_states::<M>(c, info) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::enter_continuous_time_mode::<M>(c) }
             }
             #[no_mangle]
@@ -389,10 +415,12 @@ macro_rules! __export_fmu_functions {
                 ev: *mut fmi2Boolean,
                 term: *mut fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::completed_integrator_step::<M>(c, nsp, ev, term) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, t: fmi2Real) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_time::<M>(c, t) }
             }
             #[no_mangle]
@@ -401,6 +429,7 @@ macro_rules! __export_fmu_functions {
                 x: *const fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_continuous_states::<M>(c, x, n) }
             }
             #[no_mangle]
@@ -409,6 +438,7 @@ macro_rules! __export_fmu_functions {
                 dx: *mut fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_derivatives::<M>(c, dx, n) }
             }
             #[no_mangle]
@@ -417,6 +447,7 @@ macro_rules! __export_fmu_functions {
                 z: *mut fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_event_indicators::<M>(c, z, n) }
             }
             #[no_mangle]
@@ -425,6 +456,7 @@ macro_rules! __export_fmu_functions {
                 x: *mut fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_continuous_states::<M>(c, x, n) }
             }
             #[no_mangle]
@@ -433,6 +465,7 @@ macro_rules! __export_fmu_functions {
                 x: *mut fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_nominals_of_continuous_states::<M>(c, x, n) }
             }
             #[no_mangle]
@@ -443,6 +476,7 @@ macro_rules! __export_fmu_functions {
                 o: *const fmi2Integer,
                 v: *const fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_real_input_derivatives::<M>(c, vr, n, o, v) }
             }
             #[no_mangle]
@@ -453,6 +487,7 @@ macro_rules! __export_fmu_functions {
                 o: *const fmi2Integer,
                 v: *mut fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_real_output_derivatives::<M>(c, vr, n, o, v) }
             }
             #[no_mangle]
@@ -462,10 +497,12 @@ macro_rules! __export_fmu_functions {
                 h: fmi2Real,
                 nsp: fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::do_step::<M>(c, t, h, nsp) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::cancel_step::<M>(c) }
             }
             #[no_mangle]
@@ -474,6 +511,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut c_int,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_status::<M>(c, k, v) }
             }
             #[no_mangle]
@@ -482,6 +520,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_real_status::<M>(c, k, v) }
             }
             #[no_mangle]
@@ -490,6 +529,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut fmi2Integer,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_integer_status::<M>(c, k, v) }
             }
             #[no_mangle]
@@ -498,6 +538,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_boolean_status::<M>(c, k, v) }
             }
             #[no_mangle]
@@ -506,6 +547,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut fmi2String,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_string_status::<M>(c, k, v) }
             }
             /// Writes the checked model description to `path` (0 on success). Used by `drake export`.
@@ -514,6 +556,7 @@ macro_rules! __export_fmu_functions {
                 path: *const c_char,
                 date: *const c_char,
             ) -> c_int {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::write_model_description::<M>(path, date) }
             }
         }

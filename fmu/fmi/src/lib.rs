@@ -7,6 +7,8 @@
 //! declarations, so an FMU binary pays nothing for it. FMI 3.0 goes beside [`fmi2`] as its
 //! own module.
 
+#![forbid(unsafe_code)]
+
 pub mod fmi2;
 
 /// The FMI interface of an instance.
