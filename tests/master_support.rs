@@ -1,6 +1,7 @@
 //! Shared helpers of the master's tests (`tests/master_*.rs`): building the C fixture FMUs of
 //! `tests/fixtures/fmus` with the system C compiler, the Python harness, CSV reading.
 #![allow(dead_code)]
+#![forbid(unsafe_code)]
 
 use std::collections::HashMap;
 use std::io::Write;
@@ -217,7 +218,7 @@ pub fn drake_bin() -> PathBuf {
     if !*built {
         let release = dir.file_name().is_some_and(|n| n == "release");
         let mut c = Command::new(std::env::var("CARGO").unwrap_or("cargo".into()));
-        c.args(["build", "--quiet", "-p", "drake-fmu", "--bin", "drake"]);
+        c.args(["build", "--quiet", "-p", "drake-cli", "--bin", "drake"]);
         if release {
             c.arg("--release");
         }

@@ -1,5 +1,9 @@
-//! FMI 2.0 export: every [`System`] becomes a Functional Mock-up Unit for Model Exchange and
-//! Co-Simulation in one binary.
+//! # drake-fmu-export: FMI 2.0 export
+//!
+//! Every [`System`] becomes a Functional Mock-up Unit for Model Exchange and Co-Simulation in
+//! one binary. This crate is all an FMU binary links besides the model: it depends on
+//! `drake-core`, `drake-xml` (the model description) and `drake-fmi` (the C types, re-exported
+//! as [`ffi`]) only. Building and zipping the `.fmu` is `drake export` (`drake-cli`).
 //!
 //! - [`abi`]: the 44 C functions, written once, generic in the model;
 //! - [`export_fmu!`](crate::export_fmu): monomorphises them for one system type under the
@@ -9,8 +13,7 @@
 //! - [`instance`]: one instance: Model Exchange event iteration, Co-Simulation stepping with
 //!   the core simulator, directional derivatives, saved states;
 //! - [`fsm`]: the call-sequence state machine as a table;
-//! - [`state`]: the byte format of saved states;
-//! - [`package`]: building the cdylib and zipping the `.fmu` (used by `drake export`).
+//! - [`state`]: the byte format of saved states.
 //!
 //! # Semantics
 //!
@@ -36,13 +39,14 @@
 
 pub mod abi;
 pub mod description;
-pub mod ffi;
 pub mod fsm;
 pub mod instance;
 pub mod layout;
-pub mod package;
 mod shared;
 pub mod state;
+
+/// The FMI 2.0 C types ([`drake_fmi::fmi2`]), which the functions of [`export_fmu!`] use.
+pub use drake_fmi::fmi2 as ffi;
 
 use drake_core::{SimulationOptions, System};
 
@@ -133,7 +137,7 @@ pub trait Exported: 'static {
 ///     }
 /// }
 ///
-/// drake_fmu::export_fmu!(Decay, Decay::default());
+/// drake_fmu_export::export_fmu!(Decay, Decay::default());
 /// # fn main() {}
 /// ```
 ///
@@ -141,17 +145,17 @@ pub trait Exported: 'static {
 #[macro_export]
 macro_rules! export_fmu {
     ($ty:ty, $ctor:expr) => {
-        $crate::export_fmu!($ty, $ctor, $crate::export::FmuOptions::default());
+        $crate::export_fmu!($ty, $ctor, $crate::FmuOptions::default());
     };
     ($ty:ty, $ctor:expr, $options:expr) => {
         #[doc(hidden)]
         pub struct __DrakeFmuModel;
-        impl $crate::export::Exported for __DrakeFmuModel {
+        impl $crate::Exported for __DrakeFmuModel {
             type System = $ty;
             fn new() -> $ty {
                 $ctor
             }
-            fn options() -> $crate::export::FmuOptions {
+            fn options() -> $crate::FmuOptions {
                 $options
             }
         }
@@ -168,8 +172,8 @@ macro_rules! __export_fmu_functions {
         mod __drake_fmu_exports {
             use super::*;
             use ::std::os::raw::{c_char, c_int};
-            use $crate::export::abi;
-            use $crate::export::ffi::*;
+            use $crate::abi;
+            use $crate::ffi::*;
             type M = $m;
 
             #[no_mangle]
@@ -187,6 +191,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 cats: *const fmi2String,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_debug_logging::<M>(c, on, n, cats) }
             }
             #[no_mangle]
@@ -199,10 +204,12 @@ macro_rules! __export_fmu_functions {
                 visible: fmi2Boolean,
                 logging: fmi2Boolean,
             ) -> fmi2Component {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::instantiate::<M>(name, ty, guid, res, f, visible, logging) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::free_instance::<M>(c) }
             }
             #[no_mangle]
@@ -214,22 +221,27 @@ macro_rules! __export_fmu_functions {
                 sd: fmi2Boolean,
                 t1: fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::setup_experiment::<M>(c, td, tol, t0, sd, t1) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::enter_initialization_mode::<M>(c) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::exit_initialization_mode::<M>(c) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::terminate::<M>(c) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::reset::<M>(c) }
             }
             #[no_mangle]
@@ -239,6 +251,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *mut fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_real::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -248,6 +261,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *mut fmi2Integer,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_integer::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -257,6 +271,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *mut fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_boolean::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -266,6 +281,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *mut fmi2String,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_string::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -275,6 +291,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *const fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_real::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -284,6 +301,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *const fmi2Integer,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_integer::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -293,6 +311,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *const fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_boolean::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -302,6 +321,7 @@ macro_rules! __export_fmu_functions {
                 n: usize,
                 v: *const fmi2String,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_string::<M>(c, vr, n, v) }
             }
             #[no_mangle]
@@ -309,6 +329,7 @@ macro_rules! __export_fmu_functions {
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_fmu_state::<M>(c, s) }
             }
             #[no_mangle]
@@ -316,6 +337,7 @@ macro_rules! __export_fmu_functions {
                 c: fmi2Component,
                 s: fmi2FMUstate,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_fmu_state::<M>(c, s) }
             }
             #[no_mangle]
@@ -323,6 +345,7 @@ macro_rules! __export_fmu_functions {
                 c: fmi2Component,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::free_fmu_state::<M>(c, s) }
             }
             #[no_mangle]
@@ -331,6 +354,7 @@ macro_rules! __export_fmu_functions {
                 s: fmi2FMUstate,
                 size: *mut usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::serialized_fmu_state_size::<M>(c, s, size) }
             }
             #[no_mangle]
@@ -340,6 +364,7 @@ macro_rules! __export_fmu_functions {
                 b: *mut fmi2Byte,
                 size: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::serialize_fmu_state::<M>(c, s, b, size) }
             }
             #[no_mangle]
@@ -349,6 +374,7 @@ macro_rules! __export_fmu_functions {
                 size: usize,
                 s: *mut fmi2FMUstate,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::deserialize_fmu_state::<M>(c, b, size, s) }
             }
             #[no_mangle]
@@ -361,10 +387,12 @@ macro_rules! __export_fmu_functions {
                 dk: *const fmi2Real,
                 du: *mut fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_directional_derivative::<M>(c, vu, nu, vk, nk, dk, du) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::enter_event_mode::<M>(c) }
             }
             #[no_mangle]
@@ -372,10 +400,12 @@ macro_rules! __export_fmu_functions {
                 c: fmi2Component,
                 info: *mut fmi2EventInfo,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::new_discrete_states::<M>(c, info) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::enter_continuous_time_mode::<M>(c) }
             }
             #[no_mangle]
@@ -385,10 +415,12 @@ macro_rules! __export_fmu_functions {
                 ev: *mut fmi2Boolean,
                 term: *mut fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::completed_integrator_step::<M>(c, nsp, ev, term) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, t: fmi2Real) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_time::<M>(c, t) }
             }
             #[no_mangle]
@@ -397,6 +429,7 @@ macro_rules! __export_fmu_functions {
                 x: *const fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_continuous_states::<M>(c, x, n) }
             }
             #[no_mangle]
@@ -405,6 +438,7 @@ macro_rules! __export_fmu_functions {
                 dx: *mut fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_derivatives::<M>(c, dx, n) }
             }
             #[no_mangle]
@@ -413,6 +447,7 @@ macro_rules! __export_fmu_functions {
                 z: *mut fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_event_indicators::<M>(c, z, n) }
             }
             #[no_mangle]
@@ -421,6 +456,7 @@ macro_rules! __export_fmu_functions {
                 x: *mut fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_continuous_states::<M>(c, x, n) }
             }
             #[no_mangle]
@@ -429,6 +465,7 @@ macro_rules! __export_fmu_functions {
                 x: *mut fmi2Real,
                 n: usize,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_nominals_of_continuous_states::<M>(c, x, n) }
             }
             #[no_mangle]
@@ -439,6 +476,7 @@ macro_rules! __export_fmu_functions {
                 o: *const fmi2Integer,
                 v: *const fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::set_real_input_derivatives::<M>(c, vr, n, o, v) }
             }
             #[no_mangle]
@@ -449,6 +487,7 @@ macro_rules! __export_fmu_functions {
                 o: *const fmi2Integer,
                 v: *mut fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_real_output_derivatives::<M>(c, vr, n, o, v) }
             }
             #[no_mangle]
@@ -458,10 +497,12 @@ macro_rules! __export_fmu_functions {
                 h: fmi2Real,
                 nsp: fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::do_step::<M>(c, t, h, nsp) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::cancel_step::<M>(c) }
             }
             #[no_mangle]
@@ -470,6 +511,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut c_int,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_status::<M>(c, k, v) }
             }
             #[no_mangle]
@@ -478,6 +520,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut fmi2Real,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_real_status::<M>(c, k, v) }
             }
             #[no_mangle]
@@ -486,6 +529,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut fmi2Integer,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_integer_status::<M>(c, k, v) }
             }
             #[no_mangle]
@@ -494,6 +538,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut fmi2Boolean,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_boolean_status::<M>(c, k, v) }
             }
             #[no_mangle]
@@ -502,6 +547,7 @@ macro_rules! __export_fmu_functions {
                 k: fmi2StatusKind,
                 v: *mut fmi2String,
             ) -> fmi2Status {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::get_string_status::<M>(c, k, v) }
             }
             /// Writes the checked model description to `path` (0 on success). Used by `drake export`.
@@ -510,6 +556,7 @@ macro_rules! __export_fmu_functions {
                 path: *const c_char,
                 date: *const c_char,
             ) -> c_int {
+                // SAFETY: forwarded unchanged; the master keeps the FMI 2.0 calling contract.
                 unsafe { abi::write_model_description::<M>(path, date) }
             }
         }
