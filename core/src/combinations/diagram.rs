@@ -806,6 +806,17 @@ impl System for Diagram {
             })
             .collect()
     }
+    fn boolean_parameters(&self) -> Vec<usize> {
+        self.blocks
+            .iter()
+            .flat_map(|b| {
+                b.sys
+                    .boolean_parameters()
+                    .into_iter()
+                    .map(move |j| b.p_off + j)
+            })
+            .collect()
+    }
     fn parameters(&self) -> Vec<Parameter> {
         let mut out = Vec::new();
         for b in &self.blocks {

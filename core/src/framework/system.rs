@@ -313,6 +313,12 @@ pub trait System {
         Vec::new()
     }
 
+    /// Indices (into [`parameters`](System::parameters)) of the parameters that are flags,
+    /// 0 or 1 (e.g. a noise switch): an FMU declares them as Boolean variables. Default: none.
+    fn boolean_parameters(&self) -> Vec<usize> {
+        Vec::new()
+    }
+
     /// This system as an [`AffineSystem`] when it is one.
     fn as_affine(&self) -> Option<&AffineSystem> {
         None
@@ -363,6 +369,7 @@ macro_rules! forward_system {
             fn as_affine(&self) -> Option<&AffineSystem> { (**self).as_affine() }
             fn integer_states(&self) -> Vec<usize> { (**self).integer_states() }
             fn integer_parameters(&self) -> Vec<usize> { (**self).integer_parameters() }
+            fn boolean_parameters(&self) -> Vec<usize> { (**self).boolean_parameters() }
             fn as_polynomial(&self) -> Option<&PolynomialSystem> { (**self).as_polynomial() }
             $($($extra)*)?
         }

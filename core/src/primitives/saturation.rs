@@ -339,6 +339,9 @@ impl<S: System> System for Saturated<S> {
     fn integer_parameters(&self) -> Vec<usize> {
         self.inner.integer_parameters()
     }
+    fn boolean_parameters(&self) -> Vec<usize> {
+        self.inner.boolean_parameters()
+    }
     fn parameters(&self) -> Vec<Parameter> {
         self.inner.parameters()
     }

@@ -199,6 +199,16 @@ pub struct StochasticSystem<F> {
 const MAX_SEED: u64 = 1 << 53;
 
 impl<F: StochasticDynamics> StochasticSystem<F> {
+    /// How many parameters come before the model's: the seed, the correlation time (with
+    /// continuous noise) and `noise_enabled`.
+    fn own_parameters(&self) -> usize {
+        if self.model.num_noise() > 0 {
+            3
+        } else {
+            2
+        }
+    }
+
     /// The default correlation time of band-limited noise, 0.01 s (the manual's).
     pub const DEFAULT_CORRELATION_TIME: f64 = 0.01;
 
@@ -353,6 +363,10 @@ impl<F: StochasticDynamics> System for StochasticSystem<F> {
     fn integer_parameters(&self) -> Vec<usize> {
         vec![0]
     }
+    /// `noise_enabled`.
+    fn boolean_parameters(&self) -> Vec<usize> {
+        vec![self.own_parameters() - 1]
+    }
     fn name(&self) -> &str {
         self.model.name()
     }
@@ -486,7 +500,7 @@ impl<F: StochasticDynamics> System for StochasticSystem<F> {
     }
     fn set_parameter(&mut self, index: usize, value: f64) -> Result<()> {
         let has_tau = self.model.num_noise() > 0;
-        let own = if has_tau { 3 } else { 2 };
+        let own = self.own_parameters();
         match (index, has_tau) {
             (0, _) => {
                 if !(value >= 0.0 && value.fract() == 0.0 && value < MAX_SEED as f64) {

@@ -610,7 +610,7 @@ fn simulate_fmu(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
                 let mut u = vec![0.0; nu];
                 let mut y = vec![0.0; sys.outputs().len()];
                 let n = ((tf - t0) / h - 1e-9).ceil() as usize;
-                let set_u = |sim: &mut Simulator<'_, FmuSystem>,
+                let set_u = |sim: &mut Simulator<&FmuSystem>,
                              u: &mut Vec<f64>,
                              t: f64|
                  -> anyhow::Result<()> {

@@ -286,7 +286,7 @@ pub unsafe fn instantiate<E: Exported>(
             },
         };
         let log = Logger::new(cb.logger, cb.componentEnvironment, name, logging_on != 0);
-        let mut inst = Instance::new(sys, layout, options, interface, log);
+        let mut inst = Instance::new(sys, layout, options, interface, log)?;
         inst.resources = resources;
         Ok(Box::into_raw(inst) as fmi2Component)
     }));
@@ -474,7 +474,7 @@ fn no_variables(call: Call, kind: &str, vr: &[u32]) -> Outcome {
     }
 }
 
-/// `fmi2GetBoolean` (no Boolean variables: only `nvr == 0` succeeds).
+/// `fmi2GetBoolean`.
 ///
 /// # Safety
 /// Standard pointer contract.
@@ -486,10 +486,10 @@ pub unsafe fn get_boolean<E: Exported>(
 ) -> fmi2Status {
     // SAFETY: forwarded.
     unsafe {
-        with::<E>(c, Call::GetBoolean, |_| {
+        with::<E>(c, Call::GetBoolean, |inst| {
             let vr = array(vr, nvr, "fmi2GetBoolean: vr[]")?;
-            array_mut(value, nvr, "fmi2GetBoolean: value[]")?;
-            no_variables(Call::GetBoolean, "Boolean", vr)
+            let value = array_mut(value, nvr, "fmi2GetBoolean: value[]")?;
+            inst.get_boolean(vr, value)
         })
     }
 }
@@ -554,7 +554,7 @@ pub unsafe fn set_integer<E: Exported>(
     }
 }
 
-/// `fmi2SetBoolean` (no Boolean variables).
+/// `fmi2SetBoolean`.
 ///
 /// # Safety
 /// Standard pointer contract.
@@ -566,10 +566,10 @@ pub unsafe fn set_boolean<E: Exported>(
 ) -> fmi2Status {
     // SAFETY: forwarded.
     unsafe {
-        with::<E>(c, Call::SetBoolean, |_| {
+        with::<E>(c, Call::SetBoolean, |inst| {
             let vr = array(vr, nvr, "fmi2SetBoolean: vr[]")?;
-            array(value, nvr, "fmi2SetBoolean: value[]")?;
-            no_variables(Call::SetBoolean, "Boolean", vr)
+            let value = array(value, nvr, "fmi2SetBoolean: value[]")?;
+            inst.set_boolean(vr, value)
         })
     }
 }

@@ -82,6 +82,9 @@ pub fn model_description(
             VarType::Integer => {
                 ScalarVariable::integer(v.name.clone(), v.vr, v.start.map(|s| s as i32))
             }
+            VarType::Boolean => {
+                ScalarVariable::boolean(v.name.clone(), v.vr, v.start.map(|s| s != 0.0))
+            }
         };
         sv = sv
             .with_description(v.description.clone())

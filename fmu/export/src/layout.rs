@@ -6,9 +6,11 @@
 //! two cannot disagree; the GUID is a hash of it.
 //!
 //! Order of the variables (and of the Real value references, 0-based): inputs, outputs,
-//! continuous states, their derivatives, discrete states, parameters. Discrete states whose
-//! frame name marks them as a mode (`mode`, `*.mode`, `*.saturation`) and parameters named
-//! `seed` (or ending in `seed`) are `Integer` variables with their own value references.
+//! continuous states, their derivatives, discrete states, parameters. The discrete states and
+//! parameters a system declares as integers (`System::integer_states`, `integer_parameters`:
+//! modes, saturation sides, counters, seeds) are `Integer` variables, and the parameters it
+//! declares as flags (`System::boolean_parameters`) are `Boolean` variables, each base type
+//! with its own value references from 0.
 
 #![allow(clippy::needless_range_loop)] // Parallel indexing of x, names and the variable list reads clearer.
 
@@ -40,6 +42,8 @@ pub enum VarType {
     Real,
     /// `Integer`.
     Integer,
+    /// `Boolean` (a flag: 0 or 1 in the system).
+    Boolean,
 }
 
 /// FMI causality.
@@ -138,6 +142,8 @@ pub struct Layout {
     pub real_vrs: Vec<usize>,
     /// Integer value reference -> variable index (0-based).
     pub integer_vrs: Vec<usize>,
+    /// Boolean value reference -> variable index (0-based).
+    pub boolean_vrs: Vec<usize>,
     /// ModelStructure/Outputs.
     pub outputs: Vec<Unknown>,
     /// ModelStructure/Derivatives.
@@ -350,6 +356,7 @@ impl Layout {
         }
         let integer_states = sys.integer_states();
         let integer_parameters = sys.integer_parameters();
+        let boolean_parameters = sys.boolean_parameters();
         for i in 0..nd {
             let raw = coord(&x_names, i, "xd");
             let ty = if integer_states.contains(&i) {
@@ -379,7 +386,9 @@ impl Layout {
             });
         }
         for (i, p) in parameters.iter().enumerate() {
-            let ty = if integer_parameters.contains(&i) {
+            let ty = if boolean_parameters.contains(&i) {
+                VarType::Boolean
+            } else if integer_parameters.contains(&i) {
                 VarType::Integer
             } else {
                 VarType::Real
@@ -397,19 +406,20 @@ impl Layout {
                     Variability::Fixed
                 },
                 initial: Some(Initial::Exact),
-                start: Some(if ty == VarType::Integer {
-                    p.value.round()
-                } else {
-                    p.value
+                start: Some(match ty {
+                    VarType::Integer => p.value.round(),
+                    VarType::Boolean => f64::from(u8::from(p.value != 0.0)),
+                    VarType::Real => p.value,
                 }),
                 derivative_of: None,
             });
         }
-        let (mut real_vrs, mut integer_vrs) = (Vec::new(), Vec::new());
+        let (mut real_vrs, mut integer_vrs, mut boolean_vrs) = (Vec::new(), Vec::new(), Vec::new());
         for (k, v) in vars.iter_mut().enumerate() {
             let list = match v.ty {
                 VarType::Real => &mut real_vrs,
                 VarType::Integer => &mut integer_vrs,
+                VarType::Boolean => &mut boolean_vrs,
             };
             v.vr = list.len() as u32;
             list.push(k);
@@ -523,6 +533,7 @@ impl Layout {
             variables: vars,
             real_vrs,
             integer_vrs,
+            boolean_vrs,
             outputs,
             derivatives,
             initial_unknowns,
@@ -587,6 +598,16 @@ impl Layout {
         self.integer_vrs
             .get(vr as usize)
             .map(|&k| &self.variables[k])
+    }
+
+    /// The variable index of value reference `vr` of base type `ty`.
+    pub fn index_of(&self, ty: VarType, vr: u32) -> Option<usize> {
+        let list = match ty {
+            VarType::Real => &self.real_vrs,
+            VarType::Integer => &self.integer_vrs,
+            VarType::Boolean => &self.boolean_vrs,
+        };
+        list.get(vr as usize).copied()
     }
 
     /// Total number of states.

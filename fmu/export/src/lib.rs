@@ -42,7 +42,6 @@ pub mod description;
 pub mod fsm;
 pub mod instance;
 pub mod layout;
-mod shared;
 pub mod state;
 
 /// The FMI 2.0 C types ([`drake_fmi::fmi2`]), which the functions of [`export_fmu!`] use.
