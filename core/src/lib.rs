@@ -44,6 +44,7 @@ pub use analysis::{
     simulate, Advance, Integrator, Recording, Simulation, SimulationError, SimulationOptions,
     Simulator, Stats,
 };
+pub use combinations::StructuredSystem;
 pub use error::{Error, Result};
 pub use framework::{EventOutcome, Frame, InputLimits, Parameter, SampleTime, System};
 pub mod multibody;

@@ -1,10 +1,8 @@
 //! The diagram builder and the diagram system.
 
 use crate::error::{Error, Result};
-use crate::framework::{EventOutcome, Frame, Parameter, SampleTime, System};
+use crate::framework::{EventOutcome, Frame, Parameter, SampleTime, System, SystemKind};
 use std::cell::RefCell;
-
-use super::kind::SystemKind;
 
 /// A handle to a part of a [`DiagramBuilder`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

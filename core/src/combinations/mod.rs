@@ -21,9 +21,10 @@
 //! stochastic system is stochastic.
 
 mod diagram;
-mod kind;
+mod structured;
 
+pub use crate::framework::{Structure, SystemKind};
 pub use diagram::{cascade, feedback, BlockId, Diagram, DiagramBuilder};
-pub use kind::{cascade_dyn, feedback_dyn, Structure, SystemKind};
+pub use structured::{cascade_dyn, feedback_dyn, StructuredSystem};
 #[cfg(test)]
 mod tests;

@@ -2,10 +2,12 @@
 
 mod frame;
 mod gradients;
+mod kind;
 mod sample_time;
 pub mod system;
 
 pub use frame::Frame;
 pub use gradients::{check_jacobians, dynamics_jacobians, finite_difference_jacobians};
+pub use kind::{Structure, SystemKind};
 pub use sample_time::SampleTime;
-pub use system::{EventOutcome, InputLimits, Parameter, System};
+pub use system::{structured_as, structured_self, EventOutcome, InputLimits, Parameter, System};

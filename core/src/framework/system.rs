@@ -23,12 +23,10 @@
 //! `t_n` reads `x[n]`.
 
 use super::frame::Frame;
+use super::kind::SystemKind;
 use super::sample_time::SampleTime;
-use crate::combinations::SystemKind;
 use crate::error::{Error, Result};
-use crate::polynomial::PolynomialSystem;
-use crate::primitives::affine::AffineSystem;
-use crate::primitives::lti::LinearSystem;
+use std::any::{Any, TypeId};
 
 /// What an event handler asks of the simulator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -294,9 +292,17 @@ pub trait System {
         }
     }
 
-    /// This system as a [`LinearSystem`] when it is one (structure-preserving combinations
-    /// and exact FMU dependencies use it).
-    fn as_linear(&self) -> Option<&LinearSystem> {
+    /// This system in the structured form whose type id is `form` (a
+    /// [`LinearSystem`](crate::primitives::lti::LinearSystem), an
+    /// [`AffineSystem`](crate::primitives::affine::AffineSystem), a
+    /// [`PolynomialSystem`](crate::polynomial::PolynomialSystem), ...), when it is one. The
+    /// structure-preserving combinations and the FMU export's exact dependencies use it.
+    ///
+    /// The framework knows no structured type: a structured system answers for its own type
+    /// (with [`structured_self`]), and callers ask with [`structured_as`] or the typed methods
+    /// of [`StructuredSystem`](crate::combinations::StructuredSystem). Default: none.
+    fn structured(&self, form: TypeId) -> Option<&dyn Any> {
+        let _ = form;
         None
     }
 
@@ -312,16 +318,17 @@ pub trait System {
     fn integer_parameters(&self) -> Vec<usize> {
         Vec::new()
     }
+}
 
-    /// This system as an [`AffineSystem`] when it is one.
-    fn as_affine(&self) -> Option<&AffineSystem> {
-        None
-    }
+/// The structured form `T` of `sys` (see [`System::structured`]), if `sys` is one.
+pub fn structured_as<T: Any>(sys: &(impl System + ?Sized)) -> Option<&T> {
+    sys.structured(TypeId::of::<T>())?.downcast_ref()
+}
 
-    /// This system as a [`PolynomialSystem`] when it is one.
-    fn as_polynomial(&self) -> Option<&PolynomialSystem> {
-        None
-    }
+/// [`System::structured`] for a system whose only structured form is itself: `this` when
+/// `form` is its type, else none.
+pub fn structured_self<T: Any>(this: &T, form: TypeId) -> Option<&dyn Any> {
+    (form == TypeId::of::<T>()).then_some(this as &dyn Any)
 }
 
 // Forwarding impls so that references, boxes and Arcs of systems are systems.
@@ -359,11 +366,9 @@ macro_rules! forward_system {
             fn parameters(&self) -> Vec<Parameter> { (**self).parameters() }
             fn num_states(&self) -> usize { (**self).num_states() }
             fn kind(&self) -> SystemKind { (**self).kind() }
-            fn as_linear(&self) -> Option<&LinearSystem> { (**self).as_linear() }
-            fn as_affine(&self) -> Option<&AffineSystem> { (**self).as_affine() }
+            fn structured(&self, form: TypeId) -> Option<&dyn Any> { (**self).structured(form) }
             fn integer_states(&self) -> Vec<usize> { (**self).integer_states() }
             fn integer_parameters(&self) -> Vec<usize> { (**self).integer_parameters() }
-            fn as_polynomial(&self) -> Option<&PolynomialSystem> { (**self).as_polynomial() }
             $($($extra)*)?
         }
     };

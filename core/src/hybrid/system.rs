@@ -2,8 +2,8 @@
 //! mode in `x`.
 
 use super::guard::Guard;
-use crate::combinations::SystemKind;
 use crate::error::{Error, Result};
+use crate::framework::SystemKind;
 use crate::framework::{EventOutcome, Frame, InputLimits, Parameter, SampleTime, System};
 
 /// Transition status: go on simulating.

@@ -834,14 +834,14 @@ impl System for PolynomialSystem {
     fn name(&self) -> &str {
         &self.name
     }
-    fn kind(&self) -> crate::combinations::SystemKind {
-        crate::combinations::SystemKind {
-            structure: crate::combinations::Structure::Polynomial,
-            ..crate::combinations::SystemKind::GENERAL
+    fn kind(&self) -> crate::framework::SystemKind {
+        crate::framework::SystemKind {
+            structure: crate::framework::Structure::Polynomial,
+            ..crate::framework::SystemKind::GENERAL
         }
     }
-    fn as_polynomial(&self) -> Option<&PolynomialSystem> {
-        Some(self)
+    fn structured(&self, form: std::any::TypeId) -> Option<&dyn std::any::Any> {
+        crate::framework::structured_self(self, form)
     }
     fn num_continuous_states(&self) -> usize {
         if self.is_discrete() {

@@ -248,14 +248,14 @@ impl System for AffineSystem {
     fn name(&self) -> &str {
         self.linear.name()
     }
-    fn kind(&self) -> crate::combinations::SystemKind {
-        crate::combinations::SystemKind {
-            structure: crate::combinations::Structure::Affine,
-            ..crate::combinations::SystemKind::GENERAL
+    fn kind(&self) -> crate::framework::SystemKind {
+        crate::framework::SystemKind {
+            structure: crate::framework::Structure::Affine,
+            ..crate::framework::SystemKind::GENERAL
         }
     }
-    fn as_affine(&self) -> Option<&AffineSystem> {
-        Some(self)
+    fn structured(&self, form: std::any::TypeId) -> Option<&dyn std::any::Any> {
+        crate::framework::structured_self(self, form)
     }
     fn num_continuous_states(&self) -> usize {
         self.linear.num_continuous_states()

@@ -730,11 +730,11 @@ impl System for LinearSystem {
     fn name(&self) -> &str {
         &self.name
     }
-    fn kind(&self) -> crate::combinations::SystemKind {
-        crate::combinations::SystemKind::LINEAR
+    fn kind(&self) -> crate::framework::SystemKind {
+        crate::framework::SystemKind::LINEAR
     }
-    fn as_linear(&self) -> Option<&LinearSystem> {
-        Some(self)
+    fn structured(&self, form: std::any::TypeId) -> Option<&dyn std::any::Any> {
+        crate::framework::structured_self(self, form)
     }
     fn num_continuous_states(&self) -> usize {
         if self.is_discrete() {

@@ -168,10 +168,10 @@ impl<S: System> System for Saturated<S> {
     fn is_smooth(&self) -> bool {
         false
     }
-    fn kind(&self) -> crate::combinations::SystemKind {
+    fn kind(&self) -> crate::framework::SystemKind {
         // Saturation is nonlinear, and its modes are not the hybrid modes of the manual.
-        crate::combinations::SystemKind {
-            structure: crate::combinations::Structure::General,
+        crate::framework::SystemKind {
+            structure: crate::framework::Structure::General,
             ..self.inner.kind()
         }
     }

@@ -55,8 +55,8 @@ impl System for TrajectorySource {
     fn direct_feedthrough(&self) -> bool {
         false
     }
-    fn kind(&self) -> crate::combinations::SystemKind {
-        crate::combinations::SystemKind::GENERAL
+    fn kind(&self) -> crate::framework::SystemKind {
+        crate::framework::SystemKind::GENERAL
     }
     fn output_frame(&self) -> Frame {
         self.traj.frame().clone()

@@ -2,8 +2,8 @@
 //! feeds it reproducible noise).
 
 use super::noise::fill_standard_normals;
-use crate::combinations::SystemKind;
 use crate::error::{Error, Result};
+use crate::framework::SystemKind;
 use crate::framework::{Frame, Parameter, SampleTime, System};
 
 /// Stream of the band-limited (continuous-time) noise.

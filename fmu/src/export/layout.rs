@@ -12,7 +12,7 @@
 
 #![allow(clippy::needless_range_loop)] // Parallel indexing of x, names and the variable list reads clearer.
 
-use drake_core::{Parameter, SampleTime, System};
+use drake_core::{Parameter, SampleTime, StructuredSystem, System};
 
 use super::FmuOptions;
 

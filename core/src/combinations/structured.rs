@@ -1,70 +1,34 @@
-//! System kinds and the structure-preserving combinations.
+//! The structure-preserving combinations, and typed access to a system's structured form.
 
 use super::diagram::{cascade, feedback};
 use crate::error::Result;
-use crate::framework::System;
+use crate::framework::{structured_as, System};
 use crate::polynomial::PolynomialSystem;
 use crate::primitives::affine::AffineSystem;
 use crate::primitives::lti::LinearSystem;
 
-/// The structure a system has, from the most to the least special.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Default, Hash)]
-pub enum Structure {
-    /// Linear time-invariant (`xdot = Ax + Bu`, `y = Cx + Du`).
-    Linear,
-    /// Affine (`xdot = Ax + Bu + f0`, `y = Cx + Du + y0`).
-    Affine,
-    /// Polynomial dynamics and output.
-    Polynomial,
-    /// Anything else (the manual's `DrakeSystem`).
-    #[default]
-    General,
-}
-
-/// What kind of system a system is: its structure, and whether it is hybrid or stochastic.
+/// Typed access to the structured forms a system offers through
+/// [`System::structured`]: `sys.as_linear()`, `sys.as_affine()`, `sys.as_polynomial()`.
+/// Implemented for every system (`Box<dyn System>`, references and `Arc`s included).
 ///
-/// Combining two systems gives the least common ancestor of their structures, except that a
-/// combination with a hybrid system is hybrid and one with a stochastic system is stochastic.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
-pub struct SystemKind {
-    /// The structure.
-    pub structure: Structure,
-    /// Has modes, guards and transitions.
-    pub hybrid: bool,
-    /// Driven by noise.
-    pub stochastic: bool,
-}
-
-impl SystemKind {
-    /// A plain (general, deterministic, non-hybrid) kind.
-    pub const GENERAL: SystemKind = SystemKind {
-        structure: Structure::General,
-        hybrid: false,
-        stochastic: false,
-    };
-    /// A linear kind.
-    pub const LINEAR: SystemKind = SystemKind {
-        structure: Structure::Linear,
-        hybrid: false,
-        stochastic: false,
-    };
-
-    /// The kind of a combination of `self` and `other`.
-    pub fn combine(self, other: SystemKind) -> SystemKind {
-        let hybrid = self.hybrid || other.hybrid;
-        let stochastic = self.stochastic || other.stochastic;
-        let structure = if hybrid || stochastic {
-            Structure::General
-        } else {
-            self.structure.max(other.structure)
-        };
-        SystemKind {
-            structure,
-            hybrid,
-            stochastic,
-        }
+/// Each form answers only for itself: a [`LinearSystem`] is not an [`AffineSystem`] here
+/// (convert with `AffineSystem::from`).
+pub trait StructuredSystem: System {
+    /// This system as a [`LinearSystem`] when it is one.
+    fn as_linear(&self) -> Option<&LinearSystem> {
+        structured_as(self)
+    }
+    /// This system as an [`AffineSystem`] when it is one.
+    fn as_affine(&self) -> Option<&AffineSystem> {
+        structured_as(self)
+    }
+    /// This system as a [`PolynomialSystem`] when it is one.
+    fn as_polynomial(&self) -> Option<&PolynomialSystem> {
+        structured_as(self)
     }
 }
+
+impl<S: System + ?Sized> StructuredSystem for S {}
 
 /// The structured form two systems share, if any: both linear, both affine (or linear), or
 /// both polynomial (or affine, or linear).
