@@ -1,8 +1,9 @@
 //! Rigid-body mechanics: URDF models, spatial algebra, and the multibody plant.
 //!
 //! - [`urdf`] reads a URDF description into a [`MultibodyTree`];
-//! - [`tree`] holds the kinematic tree and the algorithms (kinematics, CRBA, RNEA, ABA,
-//!   energies, loop closures), on the [`spatial`] algebra;
+//! - [`tree`] holds the kinematic tree and its algorithms on the [`spatial`] algebra, one
+//!   file per concern: the structure and its construction (`tree.rs`), actuators, kinematics,
+//!   dynamics (CRBA, RNEA, ABA), energies, loop closures (`tree/*.rs`);
 //! - [`RigidBodyPlant`] is the tree as a [`System`](crate::System) with state `x = [q; v]`.
 //!
 //! ```
