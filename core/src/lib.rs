@@ -38,6 +38,7 @@ pub mod combinations;
 pub mod error;
 pub mod framework;
 pub mod hybrid;
+pub mod linalg;
 pub mod stochastic;
 
 pub use analysis::{

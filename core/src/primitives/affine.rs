@@ -14,9 +14,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::lti::{expm, first_order, mul_acc, LinearSystem};
+use super::lti::{first_order, LinearSystem};
 use crate::error::{Error, Result};
 use crate::framework::{Frame, SampleTime, System};
+use crate::linalg::{expm, mul_acc};
 
 /// A continuous or discrete affine system. See the [module docs](self).
 ///
