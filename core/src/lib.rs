@@ -30,6 +30,7 @@
 //! assert!((x10 - exact).abs() < 1e-6);
 //! ```
 
+#![forbid(unsafe_code)]
 // Numerical kernels index several arrays in step; index loops read better there.
 #![allow(clippy::needless_range_loop)]
 

@@ -25,28 +25,6 @@
 //! [`System`] at an equilibrium, in deviation coordinates.
 //!
 //! ```
-//!
-//! or discrete with one sample time (its state then lives in `x_d`),
-//!
-//! ```text
-//! x[n+1] = A x[n] + B u[n],    y[n] = C x[n] + D u[n].
-//! ```
-//!
-//! Combinations of two linear systems ([`LinearSystem::cascade`], [`LinearSystem::feedback`],
-//! [`LinearSystem::parallel`]) are computed on the matrices and stay linear. Feedback follows
-//! Drake MATLAB's convention (`FeedbackSystem.m`, `AffineSystem.feedback`): **positive**
-//! feedback, `u1 = u + y2`, `u2 = y1`, output `y = y1`.
-//!
-//! [`expm`] is Higham's scaling and squaring with Padé approximants (2005), [`logm`] is the
-//! inverse scaling and squaring method (repeated square roots, then a Padé approximant of
-//! `log(I + X)`); [`LinearSystem::discretize`] is the exact zero-order hold computed with Van
-//! Loan's block matrix exponential, and [`LinearSystem::to_continuous`] inverts it with
-//! [`logm`].
-//!
-//! [`linearize`] is Drake's `Linearize`: the first-order Taylor expansion of any smooth
-//! [`System`] at an equilibrium, in deviation coordinates.
-//!
-//! ```
 //! use drake_core::primitives::lti::LinearSystem;
 //! use nalgebra::DMatrix;
 //!
