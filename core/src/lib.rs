@@ -39,12 +39,14 @@ pub mod combinations;
 pub mod error;
 pub mod framework;
 pub mod hybrid;
+pub mod linalg;
 pub mod stochastic;
 
 pub use analysis::{
     simulate, Advance, Integrator, PassReport, Recording, Simulation, SimulationError,
     SimulationOptions, Simulator, SimulatorState, Stats,
 };
+pub use combinations::StructuredSystem;
 pub use error::{Error, Result};
 pub use framework::{EventOutcome, Frame, InputLimits, Parameter, SampleTime, System};
 pub mod multibody;
