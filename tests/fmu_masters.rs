@@ -443,6 +443,34 @@ fn col(header: &[String], name: &str) -> usize {
 }
 
 #[test]
+fn ecos_and_fmpy_take_the_same_sample_hits_at_inexact_communication_points() {
+    // 0.01 is not a binary fraction: fmpy takes differences of a grid and lands on t = 4.0,
+    // ecos accumulates its communication points a few ulps off. Both must take the hit at
+    // t = 4 in the same step: the right limit at every communication point.
+    let printed = 5e-7;
+    for (model, name) in [("SimpleDT", "y"), ("SimpleMixed", "yd")] {
+        let (h, rows) = ecos(model, 5.0, 0.01);
+        assert!(rows.len() >= 500, "{model}: {} rows", rows.len());
+        let (ti, yi) = (col(&h, "time"), col(&h, &format!("instance::{name}[REAL]")));
+        for r in &rows {
+            let t = r[ti];
+            assert!(
+                (r[yi] - dt_right_limit(t)).abs() <= printed,
+                "ecos {model}.{name} at t = {t}: {} vs {}",
+                r[yi],
+                dt_right_limit(t)
+            );
+        }
+        let tab = fmpy_simulate(model, "CoSimulation", 5.0, 0.01, &[]);
+        let y = tab.col(name);
+        assert_eq!(tab.rows.len(), 501);
+        for r in &tab.rows {
+            assert_iterate(r[y], r[0], &format!("fmpy {model}.{name}"));
+        }
+    }
+}
+
+#[test]
 fn ecos_matches_the_native_simulator() {
     let printed = 5e-7;
     // SimpleCT at the FMU's default tolerance (1e-6): ecos sets none.

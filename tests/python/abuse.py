@@ -51,6 +51,7 @@ SIGS = {
     "fmi2GetReal": (c_int, [c_void_p, VR, c_size_t, POINTER(c_double)]),
     "fmi2SetReal": (c_int, [c_void_p, VR, c_size_t, POINTER(c_double)]),
     "fmi2GetBoolean": (c_int, [c_void_p, VR, c_size_t, POINTER(c_int)]),
+    "fmi2SetBoolean": (c_int, [c_void_p, VR, c_size_t, POINTER(c_int)]),
     "fmi2GetFMUstate": (c_int, [c_void_p, POINTER(c_void_p)]),
     "fmi2SetFMUstate": (c_int, [c_void_p, c_void_p]),
     "fmi2FreeFMUstate": (c_int, [c_void_p, POINTER(c_void_p)]),
@@ -302,36 +303,48 @@ def test_state_round_trip_cs_bit_for_bit(ct, lag, dt):
     roundtrip_cs(lag, start={"u": 1.0, "tau": 0.5})
 
 
-def me_run(f, c, t_end, h):
-    """Explicit Euler with time events, as a minimal ME master; returns (t, y) samples."""
+def me_start(f, c):
+    """The initial event iteration and Continuous-Time Mode; returns the event info."""
     info = EventInfo()
     info.newDiscreteStatesNeeded = 1
     while info.newDiscreteStatesNeeded:
         assert f.NewDiscreteStates(c, byref(info)) == OK
     assert f.EnterContinuousTimeMode(c) == OK
-    t, out = 0.0, []
+    return info
+
+
+def me_advance(f, c, info, t, t_end, h, out="y"):
+    """Explicit Euler with time events, as a minimal ME master, from t to t_end; returns
+    (t, info, [(t, y)])."""
+    samples = []
     nx = f.md.numberOfContinuousStates
     x, dx = (c_double * max(nx, 1))(), (c_double * max(nx, 1))()
     while t < t_end - 1e-12:
-        t_next = min(t + h, info.nextEventTime if info.nextEventTimeDefined else t_end)
+        t_next = min(t + h, info.nextEventTime if info.nextEventTimeDefined else t_end, t_end)
         if nx:
             assert f.GetContinuousStates(c, x, nx) == OK and f.GetDerivatives(c, dx, nx) == OK
             for i in range(nx):
                 x[i] += (t_next - t) * dx[i]
         t = t_next
-        assert f.SetTime(c, t) == OK
+        assert f.SetTime(c, t) == OK, f.log[-2:]
         if nx:
             assert f.SetContinuousStates(c, x, nx) == OK
         ev, term = c_int(), c_int()
         assert f.CompletedIntegratorStep(c, 1, byref(ev), byref(term)) == OK
-        if info.nextEventTimeDefined and t >= info.nextEventTime:
+        if ev.value or (info.nextEventTimeDefined and t >= info.nextEventTime):
             assert f.EnterEventMode(c) == OK
             info.newDiscreteStatesNeeded = 1
             while info.newDiscreteStatesNeeded:
                 assert f.NewDiscreteStates(c, byref(info)) == OK
             assert f.EnterContinuousTimeMode(c) == OK
-        out.append((t, f.get(c, "y")))
-    return out
+        samples.append((t, f.get(c, out)))
+    return t, info, samples
+
+
+def me_run(f, c, t_end, h):
+    """From the initial event iteration to t_end; returns (t, y) samples."""
+    info = me_start(f, c)
+    return me_advance(f, c, info, 0.0, t_end, h)[2]
 
 
 def test_state_round_trip_me_bit_for_bit(ct, lag, dt):
@@ -417,6 +430,80 @@ def test_logger_is_called_with_format_and_message(ct, lag, dt):
     ct.FreeInstance(c)
 
 
+def test_stop_time_defined_is_enforced(ct, lag, dt):
+    # FMI 2.0, 2.1.6: with stopTimeDefined = fmi2True, computing past stopTime is fmi2Error.
+    c = ct.new(CS)
+    assert ct.SetupExperiment(c, 0, 0.0, 0.0, 1, 1.0) == OK
+    assert ct.EnterInitializationMode(c) == OK and ct.ExitInitializationMode(c) == OK
+    t = 0.0
+    for _ in range(10):  # accumulated points end a few ulps off 1.0: still at the stop time
+        assert ct.DoStep(c, t, 0.1, 1) == OK, ct.log[-2:]
+        t += 0.1
+    assert t != 1.0
+    y = ct.get(c, "y")
+    assert ct.DoStep(c, t, 0.1, 1) == ERROR
+    assert "past the stop time 1" in ct.last(), ct.last()
+    assert ct.get(c, "y") == y  # nothing lost
+    ct.FreeInstance(c)
+    # Without a stop time the same step is fine.
+    c = ct.started()
+    assert ct.DoStep(c, 0.0, 1.5, 1) == OK
+    ct.FreeInstance(c)
+    # Model Exchange: fmi2SetTime past the stop time.
+    m = ct.new(ME)
+    assert ct.SetupExperiment(m, 0, 0.0, 0.0, 1, 1.0) == OK
+    assert ct.EnterInitializationMode(m) == OK and ct.ExitInitializationMode(m) == OK
+    me_start(ct, m)
+    assert ct.SetTime(m, 1.0) == OK
+    assert ct.SetTime(m, 1.25) == ERROR
+    assert "past the stop time" in ct.last(), ct.last()
+    ct.FreeInstance(m)
+
+
+def test_linear_gaussian_me_state_restores_the_noise(ct, lag, dt):
+    lg = EXTRA["LinearGaussian"]
+    c = lg.new(ME)
+    assert lg.EnterInitializationMode(c) == OK and lg.ExitInitializationMode(c) == OK
+    info = me_start(lg, c)
+    t, info, _ = me_advance(lg, c, info, 0.0, 0.5, 0.002)
+    s = c_void_p()
+    assert lg.GetFMUstate(c, byref(s)) == OK
+    saved = EventInfo()
+    ctypes.pointer(saved)[0] = info
+    _, _, a = me_advance(lg, c, info, t, 1.0, 0.002)
+    assert lg.SetFMUstate(c, s) == OK, lg.last()
+    _, _, b = me_advance(lg, c, saved, t, 1.0, 0.002)
+    assert a == b, [(p, q) for p, q in zip(a, b) if p != q][:3]
+    assert len(set(y for _, y in a)) > 100, "the noise drives the state"
+    assert lg.FreeFMUstate(c, byref(s)) == OK
+    lg.FreeInstance(c)
+
+
+def test_flags_are_boolean_variables(ct, lag, dt):
+    lg = EXTRA["LinearGaussian"]
+    v = next(v for v in lg.md.modelVariables if v.name == "noise_enabled")
+    assert v.type == "Boolean", v.type
+    vr = (c_uint * 1)(v.valueReference)
+    c = lg.new(CS)
+    assert lg.SetBoolean(c, vr, 1, (c_int * 1)(0)) == OK, lg.last()
+    got = (c_int * 1)(7)
+    assert lg.GetBoolean(c, vr, 1, got) == OK and got[0] == 0
+    assert lg.EnterInitializationMode(c) == OK and lg.ExitInitializationMode(c) == OK
+    ys = run_cs(lg, c, 0.0, 1.0, 0.1)
+    assert all(y == 0.0 for y in ys), ys  # x0 = 0 and no noise: at rest
+    lg.FreeInstance(c)
+    c = lg.new(CS)
+    assert lg.SetBoolean(c, vr, 1, (c_int * 1)(2)) == OK  # any nonzero value is true
+    assert lg.GetBoolean(c, vr, 1, got) == OK and got[0] == 1
+    assert lg.EnterInitializationMode(c) == OK and lg.ExitInitializationMode(c) == OK
+    ys = run_cs(lg, c, 0.0, 1.0, 0.1)
+    assert any(y != 0.0 for y in ys)
+    lg.FreeInstance(c)
+
+
+EXTRA = {}
+
+
 def main():
     d = sys.argv[1]
     work = tempfile.mkdtemp(prefix="drake-abuse-")
@@ -424,6 +511,7 @@ def main():
         fmus = (Fmu(os.path.join(d, "SimpleCT.fmu"), work),
                 Fmu(os.path.join(d, "FirstOrderLag.fmu"), work),
                 Fmu(os.path.join(d, "SimpleDT.fmu"), work))
+        EXTRA["LinearGaussian"] = Fmu(os.path.join(d, "LinearGaussian.fmu"), work)
         only = sys.argv[2:]
         passed = failed = 0
         for name, fn in sorted(globals().items()):
