@@ -258,19 +258,6 @@ pub unsafe fn instantiate<E: Exported>(
             1 => Interface::CoSimulation,
             t => return Err(format!("fmi2Instantiate: fmuType {t} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)")),
         };
-        let sys = E::new();
-        let options = E::options();
-        let layout = Layout::new(&sys, &options);
-        match guid {
-            Some(g) if g == layout.guid => {}
-            Some(g) => {
-                return Err(format!(
-                    "fmi2Instantiate: GUID {g} does not match this FMU's GUID {} (is the modelDescription.xml from another build?)",
-                    layout.guid
-                ))
-            }
-            None => return Err("fmi2Instantiate: fmuGUID is NULL".into()),
-        }
         let resources = match resources {
             None | Some("") => None,
             Some(uri) => match resource_path(uri) {
@@ -285,6 +272,19 @@ pub unsafe fn instantiate<E: Exported>(
                 }
             },
         };
+        let (sys, options) =
+            E::load(resources.as_deref()).map_err(|e| format!("fmi2Instantiate: {e}"))?;
+        let layout = Layout::new(&sys, &options);
+        match guid {
+            Some(g) if g == layout.guid => {}
+            Some(g) => {
+                return Err(format!(
+                    "fmi2Instantiate: GUID {g} does not match this FMU's GUID {} (is the modelDescription.xml from another build?)",
+                    layout.guid
+                ))
+            }
+            None => return Err("fmi2Instantiate: fmuGUID is NULL".into()),
+        }
         let log = Logger::new(cb.logger, cb.componentEnvironment, name, logging_on != 0);
         let mut inst = Instance::new(sys, layout, options, interface, log)?;
         inst.resources = resources;
@@ -1102,8 +1102,7 @@ pub unsafe fn write_model_description<E: Exported>(
         // SAFETY: contract above.
         let (path, date) = unsafe { (opt_str(path), opt_str(date)) };
         let path = path.ok_or("path is NULL or not UTF-8")?;
-        let sys = E::new();
-        let options = E::options();
+        let (sys, options) = E::load(None)?;
         let layout = Layout::new(&sys, &options);
         let xml = description::model_description_xml(&layout, &options, date)?;
         std::fs::write(path, xml).map_err(|e| format!("writing {path}: {e}"))

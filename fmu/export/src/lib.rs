@@ -109,6 +109,13 @@ pub trait Exported: 'static {
     fn options() -> FmuOptions {
         FmuOptions::default()
     }
+    /// The system and options of one instance, given the FMU's resources folder (when the
+    /// master gave one). By default [`new`](Exported::new) and [`options`](Exported::options);
+    /// a model read from data (a prebuilt runtime) reads it from `resources` here.
+    fn load(resources: Option<&std::path::Path>) -> Result<(Self::System, FmuOptions), String> {
+        let _ = resources;
+        Ok((Self::new(), Self::options()))
+    }
 }
 
 /// Exports a system as an FMI 2.0 FMU from a `cdylib` crate: defines the 44 `fmi2*` C
