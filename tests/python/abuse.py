@@ -449,14 +449,13 @@ def test_stop_time_defined_is_enforced(ct, lag, dt):
     c = ct.started()
     assert ct.DoStep(c, 0.0, 1.5, 1) == OK
     ct.FreeInstance(c)
-    # Model Exchange: fmi2SetTime past the stop time.
+    # Model Exchange: the master's integrator may evaluate past the stop time (CVode does,
+    # then interpolates back): fmi2SetTime there is accepted.
     m = ct.new(ME)
     assert ct.SetupExperiment(m, 0, 0.0, 0.0, 1, 1.0) == OK
     assert ct.EnterInitializationMode(m) == OK and ct.ExitInitializationMode(m) == OK
     me_start(ct, m)
-    assert ct.SetTime(m, 1.0) == OK
-    assert ct.SetTime(m, 1.25) == ERROR
-    assert "past the stop time" in ct.last(), ct.last()
+    assert ct.SetTime(m, 1.25) == OK
     ct.FreeInstance(m)
 
 
@@ -487,15 +486,17 @@ def test_flags_are_boolean_variables(ct, lag, dt):
     c = lg.new(CS)
     assert lg.SetBoolean(c, vr, 1, (c_int * 1)(0)) == OK, lg.last()
     got = (c_int * 1)(7)
+    assert lg.EnterInitializationMode(c) == OK
     assert lg.GetBoolean(c, vr, 1, got) == OK and got[0] == 0
-    assert lg.EnterInitializationMode(c) == OK and lg.ExitInitializationMode(c) == OK
+    assert lg.ExitInitializationMode(c) == OK
     ys = run_cs(lg, c, 0.0, 1.0, 0.1)
     assert all(y == 0.0 for y in ys), ys  # x0 = 0 and no noise: at rest
     lg.FreeInstance(c)
     c = lg.new(CS)
     assert lg.SetBoolean(c, vr, 1, (c_int * 1)(2)) == OK  # any nonzero value is true
+    assert lg.EnterInitializationMode(c) == OK
     assert lg.GetBoolean(c, vr, 1, got) == OK and got[0] == 1
-    assert lg.EnterInitializationMode(c) == OK and lg.ExitInitializationMode(c) == OK
+    assert lg.ExitInitializationMode(c) == OK
     ys = run_cs(lg, c, 0.0, 1.0, 0.1)
     assert any(y != 0.0 for y in ys)
     lg.FreeInstance(c)

@@ -9,16 +9,14 @@ use crate::ffi::*;
 use crate::fsm::Phase;
 
 impl<S: System + 'static> Instance<S> {
-    /// `fmi2SetTime` (past a defined stop time is an error, FMI 2.0 section 2.1.6).
+    /// `fmi2SetTime`. A time past a defined stop time is accepted: a Model Exchange master's
+    /// integrator (fmpy's CVode among them) evaluates the derivatives past the last output
+    /// point and interpolates back, so only Co-Simulation, where the FMU computes, refuses to
+    /// step past it (FMI 2.0 section 2.1.6).
     pub fn set_time(&mut self, t: f64) -> Outcome {
         if !t.is_finite() {
             return Err(Failure::usage(format!(
                 "fmi2SetTime: time {t} is not finite"
-            )));
-        }
-        if let Some(stop) = self.past_stop_time(t) {
-            return Err(Failure::usage(format!(
-                "fmi2SetTime: time {t} is past the stop time {stop} set by fmi2SetupExperiment (stopTimeDefined = fmi2True)"
             )));
         }
         self.sim
