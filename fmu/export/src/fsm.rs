@@ -46,6 +46,11 @@ impl Phase {
         Phase::Fatal,
     ];
 
+    /// The phase whose [`bit`](Self::bit) is `bit` (saved states store phases as bits).
+    pub fn from_bit(bit: u16) -> Option<Phase> {
+        Phase::ALL.into_iter().find(|p| p.bit() == bit)
+    }
+
     /// The phase's bit in a [`Mask`].
     pub const fn bit(self) -> u16 {
         self as u16

@@ -11,17 +11,6 @@ use crate::ffi::*;
 use crate::fsm::Phase;
 use crate::state::{Reader, Writer};
 
-const PHASES: [Phase; 9] = [
-    Phase::Instantiated,
-    Phase::InitializationMode,
-    Phase::EventMode,
-    Phase::ContinuousTimeMode,
-    Phase::StepComplete,
-    Phase::StepFailed,
-    Phase::StepCanceled,
-    Phase::Terminated,
-    Phase::Error,
-];
 
 impl<S: System + 'static> Instance<S> {
     fn counts(&self) -> [usize; 6] {
@@ -119,9 +108,10 @@ impl<S: System + 'static> Instance<S> {
             .collect::<Result<_, _>>()
             .map_err(bad)?;
         r.end().map_err(bad)?;
-        let phase = PHASES
-            .into_iter()
-            .find(|p| p.bit() as u32 == phase_bits)
+        let phase = u16::try_from(phase_bits)
+            .ok()
+            .and_then(Phase::from_bit)
+            .filter(|&p| p != Phase::Fatal)
             .ok_or_else(|| bad(format!("invalid saved phase {phase_bits}")))?;
         // Apply: parameters first (they may change the system), then the stepping state.
         for (i, &v) in params.iter().enumerate() {
