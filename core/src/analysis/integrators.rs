@@ -104,15 +104,19 @@ fn dopri5<S: System + ?Sized>(
             initial_step(sys, opts, ws, t0, x, u, stats, 5.0)?
         };
     }
+    // Small systems: fixed-size stages (nc continuous states, nd discrete ones held constant
+    // over the step), so that the loops unroll and the state stays in registers.
     macro_rules! fixed {
-        ($n:literal) => {{
-            let mut st = Stages::<[f64; $n]> {
+        ($nd:literal, $n:literal) => {{
+            let mut st = Stages::<[f64; $n], [f64; $nd + $n]> {
                 k: [[0.0; $n]; 7],
-                xs: [0.0; $n],
-                xn: [0.0; $n],
+                xs: [0.0; $nd + $n],
+                xn: [0.0; $nd + $n],
                 err: [0.0; $n],
             };
             st.k[0].copy_from_slice(&ws.k[..$n]);
+            st.xs[..$nd].copy_from_slice(&x[..$nd]);
+            st.xn[..$nd].copy_from_slice(&x[..$nd]);
             let r = dopri5_with(sys, opts, ws, &mut st, t0, t_end, x, u, stats);
             if r.is_ok() {
                 ws.k[6 * $n..7 * $n].copy_from_slice(&st.k[6]);
@@ -122,10 +126,14 @@ fn dopri5<S: System + ?Sized>(
         }};
     }
     match (nd, nc) {
-        (0, 1) => fixed!(1),
-        (0, 2) => fixed!(2),
-        (0, 3) => fixed!(3),
-        (0, 4) => fixed!(4),
+        (0, 1) => fixed!(0, 1),
+        (0, 2) => fixed!(0, 2),
+        (0, 3) => fixed!(0, 3),
+        (0, 4) => fixed!(0, 4),
+        (1, 1) => fixed!(1, 1),
+        (1, 2) => fixed!(1, 2),
+        (1, 3) => fixed!(1, 3),
+        (2, 2) => fixed!(2, 2),
         _ => {
             let mut st = ws.stages.take().unwrap_or_else(|| Stages::new(nc, x.len()));
             st.k[0].copy_from_slice(&ws.k[..nc]);
@@ -144,20 +152,20 @@ fn dopri5<S: System + ?Sized>(
 
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn dopri5_with<S: System + ?Sized, B: Buf>(
+fn dopri5_with<S: System + ?Sized, B: Buf, X: Buf>(
     sys: &S,
     opts: &SimulationOptions,
     ws: &mut Workspace,
-    st: &mut Stages<B>,
+    st: &mut Stages<B, X>,
     t0: f64,
     t_end: f64,
     x: &[f64],
     u: &[f64],
     stats: &mut Stats,
 ) -> Result<Accepted> {
-    // With arrays the sizes are compile-time constants and x_d is empty.
+    // With arrays the sizes are compile-time constants.
     let nc = B::LEN.unwrap_or(ws.nc);
-    let nd = if B::LEN.is_some() { 0 } else { x.len() - nc };
+    let nd = X::LEN.unwrap_or(x.len()) - nc;
     let xc = &x[nd..nd + nc];
     let (safe, facc1, facc2, beta) = (0.9, 5.0, 0.1, 0.04);
     let expo1 = 0.2 - beta * 0.75;

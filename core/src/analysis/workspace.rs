@@ -370,11 +370,12 @@ impl<const N: usize> Buf for [f64; N] {
 
 /// Dormand-Prince stage storage: the seven stage derivatives, the stage state, the new state
 /// (both full-size `[x_d; x_c]`) and the error estimate.
-pub(crate) struct Stages<B> {
-    pub(super) k: [B; 7],
-    pub(super) xs: B,
-    pub(super) xn: B,
-    pub(super) err: B,
+/// `K` holds `nc` elements (stage derivatives, error), `X` the full state `[x_d; x_c]`.
+pub(crate) struct Stages<K, X = K> {
+    pub(super) k: [K; 7],
+    pub(super) xs: X,
+    pub(super) xn: X,
+    pub(super) err: K,
 }
 
 impl Stages<Vec<f64>> {

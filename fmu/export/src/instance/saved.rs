@@ -11,7 +11,6 @@ use crate::ffi::*;
 use crate::fsm::Phase;
 use crate::state::{Reader, Writer};
 
-
 impl<S: System + 'static> Instance<S> {
     fn counts(&self) -> [usize; 6] {
         let l = &self.layout;
