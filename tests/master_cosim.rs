@@ -343,20 +343,26 @@ fn fmus_and_native_systems_mixed_in_the_master() {
     let mut m = CoSimulation::new("mixed");
     let a = m.add(unit(&lag, "cs", &[])).unwrap();
     let b = m
-        .add(Box::new(SystemUnit::new(
-            "native",
-            Box::new(lti_lag("native", "u", "y")),
-            SimulationOptions::with_tolerance(1e-10),
-            true,
-        )))
+        .add(Box::new(
+            SystemUnit::new(
+                "native",
+                Box::new(lti_lag("native", "u", "y")),
+                SimulationOptions::with_tolerance(1e-10),
+                true,
+            )
+            .unwrap(),
+        ))
         .unwrap();
     let c = m
-        .add(Box::new(SystemUnit::new(
-            "me",
-            Box::new(me),
-            SimulationOptions::with_tolerance(1e-10),
-            false,
-        )))
+        .add(Box::new(
+            SystemUnit::new(
+                "me",
+                Box::new(me),
+                SimulationOptions::with_tolerance(1e-10),
+                false,
+            )
+            .unwrap(),
+        ))
         .unwrap();
     m.connect(a, "y", b, "u").unwrap();
     m.connect(b, "y", c, "u").unwrap();

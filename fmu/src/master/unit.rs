@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use drake_core::{SimulationOptions, Simulator, System};
+use drake_core::{SimulationOptions, Simulator, SimulatorState, System};
 use drake_xml::fmi2::Causality;
 
 use crate::import::{apply_start_values, depends, PortGroup};
@@ -245,41 +245,45 @@ impl Unit for FmuUnit {
     }
 }
 
-/// Any [`System`] as a unit: the core simulator advances it over each communication step with
-/// the inputs held. Rollback restores `(t, x)`, which is complete for native systems (their
-/// state is all in `x`); pass `rollback = false` for systems with hidden state (an imported
-/// Model Exchange FMU).
+/// Any [`System`] as a unit: one core [`Simulator`] owns the system for the unit's life and
+/// advances it over each communication step with the inputs held, so the integrator's
+/// step-size memory and the sample schedule carry over from step to step (a sample hit on a
+/// communication point is taken once, at the end of the step that reaches it). Rollback saves
+/// and restores the simulator's whole stepping state ([`Simulator::snapshot_into`], two slots
+/// allocated once), which is complete for native systems (their state is all in `x`); pass
+/// `rollback = false` for systems with hidden state (an imported Model Exchange FMU).
 pub struct SystemUnit {
     name: String,
-    sys: Box<dyn System>,
-    opts: SimulationOptions,
-    t: f64,
-    x: Vec<f64>,
-    u: Vec<f64>,
-    saved: [(f64, Vec<f64>); 2],
+    sim: Simulator<Box<dyn System>>,
+    saved: [SimulatorState; 2],
     rollback: bool,
-    stopped: bool,
 }
 
 impl SystemUnit {
     /// Wraps `sys` under `name` with simulator options `opts` (recording is turned off).
-    pub fn new(name: &str, sys: Box<dyn System>, opts: SimulationOptions, rollback: bool) -> Self {
-        let n = sys.num_states();
-        let nu = sys.num_inputs();
-        SystemUnit {
+    pub fn new(
+        name: &str,
+        sys: Box<dyn System>,
+        opts: SimulationOptions,
+        rollback: bool,
+    ) -> Result<Self> {
+        let opts = SimulationOptions {
+            recording: drake_core::Recording::Off,
+            ..opts
+        };
+        let sim = Simulator::new(sys, 0.0, None, opts)?;
+        let saved = [sim.snapshot(), sim.snapshot()];
+        Ok(SystemUnit {
             name: name.to_string(),
-            opts: SimulationOptions {
-                recording: drake_core::Recording::Off,
-                ..opts
-            },
-            t: 0.0,
-            x: vec![0.0; n],
-            u: vec![0.0; nu],
-            saved: [(0.0, vec![0.0; n]), (0.0, vec![0.0; n])],
+            sim,
+            saved,
             rollback,
-            stopped: false,
-            sys,
-        }
+        })
+    }
+
+    /// The simulator (time, state, options, the system).
+    pub fn simulator(&self) -> &Simulator<Box<dyn System>> {
+        &self.sim
     }
 }
 
@@ -288,49 +292,45 @@ impl Unit for SystemUnit {
         &self.name
     }
     fn input_names(&self) -> Vec<String> {
-        self.sys.input_frame().coordinates().to_vec()
+        self.sim.system().input_frame().coordinates().to_vec()
     }
     fn output_names(&self) -> Vec<String> {
-        self.sys.output_frame().coordinates().to_vec()
+        self.sim.system().output_frame().coordinates().to_vec()
     }
     fn feedthrough(&self, o: usize, i: usize) -> bool {
-        self.sys.feedthrough(o, i)
+        self.sim.system().feedthrough(o, i)
     }
     fn enter_initialization(&mut self, t0: f64, _stop: Option<f64>) -> Result<()> {
-        self.t = t0;
-        let u = vec![0.0; self.u.len()];
-        self.sys.initial_state(t0, &u, &mut self.x);
-        Ok(())
+        Ok(self.sim.reset(t0, None)?)
     }
     fn exit_initialization(&mut self) -> Result<()> {
-        let u = self.u.clone();
-        self.sys.initial_state(self.t, &u, &mut self.x);
-        Ok(())
+        // The initial state for the inputs set during initialization.
+        Ok(self.sim.reset(self.sim.time(), None)?)
     }
+    #[inline]
     fn set_inputs(&mut self, u: &[f64]) -> Result<()> {
-        self.u.copy_from_slice(u);
-        Ok(())
+        Ok(self.sim.set_input(u)?)
     }
+    #[inline]
     fn get_outputs(&mut self, y: &mut [f64]) -> Result<()> {
-        self.sys
-            .output(self.t, &self.x, &self.u, y)
-            .map_err(Error::Simulation)
+        Ok(self.sim.output(y)?)
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepOutcome> {
-        if self.stopped {
-            return Ok(StepOutcome::Terminated(self.t));
+        if self.sim.is_stopped() {
+            return Ok(StepOutcome::Terminated(self.sim.time()));
         }
-        let mut sim = Simulator::new(&*self.sys, t, Some(&self.x), self.opts.clone())?;
-        sim.set_input(&self.u)?;
-        let r = sim.advance_to(t + h)?;
-        self.t = sim.time();
-        self.x.copy_from_slice(sim.state());
-        match r {
+        let now = self.sim.time();
+        // The master's communication points and the simulator's time agree up to the hit
+        // tolerance (a target near a sample hit is moved onto it).
+        if (t - now).abs() > 1e-9 * (1.0 + t.abs()) {
+            return Err(Error::Simulation(drake_core::Error::invalid(
+                &self.name,
+                format!("asked to step from t = {t}, but the unit is at t = {now}"),
+            )));
+        }
+        match self.sim.advance_to((t + h).max(now))? {
             drake_core::Advance::Reached => Ok(StepOutcome::Done),
-            drake_core::Advance::Stopped(ts) => {
-                self.stopped = true;
-                Ok(StepOutcome::Terminated(ts))
-            }
+            drake_core::Advance::Stopped(ts) => Ok(StepOutcome::Terminated(ts)),
         }
     }
     fn can_rollback(&self) -> bool {
@@ -343,14 +343,89 @@ impl Unit for SystemUnit {
         )
     }
     fn save(&mut self, slot: usize) -> Result<()> {
-        self.saved[slot].0 = self.t;
-        self.saved[slot].1.copy_from_slice(&self.x);
+        self.sim.snapshot_into(&mut self.saved[slot]);
         Ok(())
     }
     fn restore(&mut self, slot: usize) -> Result<()> {
-        self.t = self.saved[slot].0;
-        self.x.copy_from_slice(&self.saved[slot].1);
-        self.stopped = false;
-        Ok(())
+        Ok(self.sim.restore(&self.saved[slot])?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::master::{CoSimulation, MasterOptions};
+    use drake_core::{simulate, Frame, SampleTime};
+
+    /// A counter: `x[k+1] = x[k] + 1` every 0.1 s, output `x`.
+    struct Counter;
+
+    impl System for Counter {
+        fn name(&self) -> &str {
+            "counter"
+        }
+        fn num_continuous_states(&self) -> usize {
+            0
+        }
+        fn num_discrete_states(&self) -> usize {
+            1
+        }
+        fn num_inputs(&self) -> usize {
+            0
+        }
+        fn num_outputs(&self) -> usize {
+            1
+        }
+        fn sample_times(&self) -> Vec<SampleTime> {
+            vec![SampleTime::periodic(0.1)]
+        }
+        fn output_frame(&self) -> Frame {
+            Frame::new("counter_y", ["n"])
+        }
+        fn dynamics(&self, _: f64, _: &[f64], _: &[f64], _: &mut [f64]) -> drake_core::Result<()> {
+            Ok(())
+        }
+        fn update(
+            &self,
+            _: f64,
+            _: &[usize],
+            x: &[f64],
+            _: &[f64],
+            xd: &mut [f64],
+        ) -> drake_core::Result<()> {
+            xd[0] = x[0] + 1.0;
+            Ok(())
+        }
+        fn output(&self, _: f64, x: &[f64], _: &[f64], y: &mut [f64]) -> drake_core::Result<()> {
+            y[0] = x[0];
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_sample_hit_on_every_communication_point_is_taken_once() {
+        let mut m = CoSimulation::new("counter");
+        let unit = SystemUnit::new("counter", Box::new(Counter), Default::default(), true).unwrap();
+        m.add(Box::new(unit)).unwrap();
+        let mut rows = Vec::new();
+        let opts = MasterOptions {
+            stop_time: 1.0,
+            step_size: 0.1,
+            ..Default::default()
+        };
+        m.run(&opts, &mut |t, y| {
+            rows.push((t, y[0]));
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(rows.len(), 11);
+        // At t = 0 the outputs are read before the first hit; after each communication step the
+        // hit at its end has been taken, as in the core simulator run to the same time.
+        assert_eq!(rows[0], (0.0, 0.0));
+        for &(t, n) in &rows[1..] {
+            let sim = simulate(&Counter, (0.0, t), None, &Default::default()).unwrap();
+            assert_eq!(n, sim.final_state[0], "t = {t}");
+        }
+        assert_eq!(rows[10].1, 11.0);
     }
 }
