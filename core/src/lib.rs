@@ -42,7 +42,7 @@ pub mod hybrid;
 pub mod stochastic;
 
 pub use analysis::{
-    simulate, Advance, Integrator, PassReport, Recording, Simulation, SimulationError,
+    simulate, Advance, EventRows, Integrator, PassReport, Recording, Simulation, SimulationError,
     SimulationOptions, Simulator, SimulatorState, Stats,
 };
 pub use error::{Error, Result};

@@ -132,6 +132,95 @@ pub struct SimulatorState {
     pub stats: Stats,
 }
 
+/// The system's outputs just before and just after each event instant, recorded by a
+/// simulator asked to ([`Simulator::record_event_outputs`]): what a result file shows at an
+/// event (fmpy writes two rows at each event time). An instant whose jumps leave the outputs
+/// unchanged (e.g. a handler call that found nothing to do) is not kept; the initial instant is
+/// part of initialization and not recorded. The buffers grow to the most events seen between
+/// two [`clear`](EventRows::clear)s and are reused.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EventRows {
+    ny: usize,
+    times: Vec<f64>,
+    before: Vec<f64>,
+    after: Vec<f64>,
+    open: bool,
+}
+
+impl EventRows {
+    fn new(ny: usize) -> Self {
+        EventRows {
+            ny,
+            ..Default::default()
+        }
+    }
+
+    /// The number of event instants recorded.
+    pub fn len(&self) -> usize {
+        self.times.len() - self.open as usize
+    }
+
+    /// Whether none is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The time of event `k`.
+    pub fn time(&self, k: usize) -> f64 {
+        self.times[k]
+    }
+
+    /// The outputs just before event `k`.
+    pub fn before(&self, k: usize) -> &[f64] {
+        &self.before[k * self.ny..(k + 1) * self.ny]
+    }
+
+    /// The outputs just after event `k` (once the instant settled).
+    pub fn after(&self, k: usize) -> &[f64] {
+        &self.after[k * self.ny..(k + 1) * self.ny]
+    }
+
+    /// Forgets the rows (keeping the buffers).
+    pub fn clear(&mut self) {
+        self.times.clear();
+        self.before.clear();
+        self.after.clear();
+        self.open = false;
+    }
+
+    /// Before the first jump of an instant at `t`: the outputs before it.
+    fn open<S: System + ?Sized>(&mut self, sys: &S, t: f64, x: &[f64], u: &[f64]) -> Result<()> {
+        if self.open {
+            return Ok(());
+        }
+        let n = self.before.len();
+        self.before.resize(n + self.ny, 0.0);
+        sys.output(t, x, u, &mut self.before[n..])?;
+        check_finite(sys.name(), t, "output", &self.before[n..])?;
+        self.times.push(t);
+        self.open = true;
+        Ok(())
+    }
+
+    /// The instant settled: the outputs after it (dropped when nothing changed).
+    fn close<S: System + ?Sized>(&mut self, sys: &S, t: f64, x: &[f64], u: &[f64]) -> Result<()> {
+        if !self.open {
+            return Ok(());
+        }
+        self.open = false;
+        let n = self.after.len();
+        self.after.resize(n + self.ny, 0.0);
+        sys.output(t, x, u, &mut self.after[n..])?;
+        check_finite(sys.name(), t, "output", &self.after[n..])?;
+        if self.after[n..] == self.before[n..] {
+            self.after.truncate(n);
+            self.before.truncate(n);
+            self.times.pop();
+        }
+        Ok(())
+    }
+}
+
 /// Trajectory recording: the pieces, the output samples, and the output cached at the start
 /// of the next piece.
 struct Recorder {
@@ -297,10 +386,14 @@ impl Recorder {
 struct RecordJumps<'a, S: ?Sized> {
     rec: &'a mut Recorder,
     sys: &'a S,
+    log: Option<&'a mut EventRows>,
 }
 
 impl<S: System + ?Sized> JumpObserver for RecordJumps<'_, S> {
     fn before_jump(&mut self, t: f64, x: &[f64], u: &[f64]) -> Result<()> {
+        if let Some(log) = self.log.as_deref_mut() {
+            log.open(self.sys, t, x, u)?;
+        }
         if self.rec.on() {
             self.rec.ensure_first_point(self.sys, t, x, u)?;
             self.rec.break_segments();
@@ -326,6 +419,7 @@ pub struct Simulator<S: System> {
     x_tmp: Vec<f64>,
     crossings: Vec<usize>,
     rec: Recorder,
+    event_rows: Option<EventRows>,
     stats: Stats,
     initialized: bool,
     stopped: bool,
@@ -366,6 +460,7 @@ impl<S: System> Simulator<S> {
             z_tmp: vec![0.0; nz],
             x_tmp: vec![0.0; n],
             crossings: Vec::with_capacity(nz),
+            event_rows: None,
             stats: Stats::default(),
             initialized: false,
             stopped: false,
@@ -580,6 +675,25 @@ impl<S: System> Simulator<S> {
         }
     }
 
+    /// Records the outputs before and after each event instant from now on (`true`), or stops
+    /// (`false`); see [`EventRows`].
+    pub fn record_event_outputs(&mut self, on: bool) {
+        self.event_rows = on.then(|| EventRows::new(self.sys.num_outputs()));
+    }
+
+    /// The event rows recorded since the last [`clear_event_rows`](Self::clear_event_rows)
+    /// (`None` unless [`record_event_outputs`](Self::record_event_outputs) is on).
+    pub fn event_rows(&self) -> Option<&EventRows> {
+        self.event_rows.as_ref()
+    }
+
+    /// Forgets the recorded event rows (keeping the buffers).
+    pub fn clear_event_rows(&mut self) {
+        if let Some(log) = self.event_rows.as_mut() {
+            log.clear();
+        }
+    }
+
     /// The complete stepping state (see [`SimulatorState`]).
     pub fn snapshot(&self) -> SimulatorState {
         SimulatorState {
@@ -703,18 +817,23 @@ impl<S: System> Simulator<S> {
             let r = self.pass()?;
             if r.stop {
                 self.stopped = true;
-                return Ok(());
+                break;
             }
             if !r.need_more {
-                return Ok(());
+                break;
             }
         }
+        if let Some(log) = self.event_rows.as_mut() {
+            log.close(&self.sys, self.t, &self.x, &self.u)?;
+        }
+        Ok(())
     }
 
     fn pass(&mut self) -> Result<PassReport> {
         let mut obs = RecordJumps {
             rec: &mut self.rec,
             sys: &self.sys,
+            log: self.event_rows.as_mut(),
         };
         let r = self.events.pass(
             &self.sys,
@@ -735,7 +854,11 @@ impl<S: System> Simulator<S> {
     fn initialize(&mut self) -> Result<()> {
         self.initialized = true;
         self.events.begin(Pending::Initial);
-        self.run_instant()?;
+        // The initial instant is initialization, not an event of the run.
+        let log = self.event_rows.take();
+        let r = self.run_instant();
+        self.event_rows = log;
+        r?;
         if let Some(r) = self.opts.realtime_rate {
             if r > 0.0 {
                 self.wall = Some((Instant::now(), self.t));
