@@ -1,6 +1,6 @@
-//! `drake simulate`: runs an FMU (Co-Simulation in the master, or Model Exchange in the core
-//! simulator) or an SSP (in the master) and writes the results as CSV (fmpy's layout: a
-//! quoted header `"time","name",...` and `%.16g` numbers) and plots.
+//! `drake simulate`: runs an FMU or an SSP in the master (a Model Exchange FMU is a unit whose
+//! core simulator integrates it between communication points) and writes the results as CSV
+//! (fmpy's layout: a quoted header `"time","name",...` and `%.16g` numbers) and plots.
 //!
 //! ```text
 //! drake simulate BouncingBall.fmu --stop-time 3 --step-size 0.01 --output bb.csv --plot bb.svg
@@ -19,12 +19,14 @@ use std::time::Instant;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 
-use drake_core::{Frame, PlotOptions, SimulationOptions, Simulator, Trajectory};
+use drake_core::{Frame, PlotOptions, SimulationOptions, Trajectory};
 
 use drake_fmu::import::{
     guard, Fmu, FmuSystem, FmuSystemOptions, InstanceOptions, Interface, StartValue,
 };
-use drake_fmu::master::{CoSimulation, FmuUnit, LoopSolver, MasterOptions, Order, StepControl};
+use drake_fmu::master::{
+    CoSimulation, FmuUnit, LoopSolver, MasterOptions, Order, StepControl, SystemUnit, Unit,
+};
 use drake_fmu::ssp::Ssp;
 
 /// The interface to simulate an FMU with.
@@ -532,36 +534,13 @@ fn simulate_fmu(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
             args.model.display()
         );
     }
-    let mut progress = Progress::new(t0, tf, !args.no_progress);
-    let keep = args.plot.is_some() || args.output.is_none();
-    match interface {
+    // One communication-step loop for both interfaces: a Co-Simulation FMU steps itself, a
+    // Model Exchange FMU is a system the core simulator advances inside a unit.
+    let (unit, names): (Box<dyn Unit>, Vec<String>) = match interface {
         Interface::CoSimulation => {
             let unit = FmuUnit::new(&fmu, &md.model_name, starts, &args.record, &inst_opts)?;
-            let names: Vec<String> = unit.outputs().iter().map(|p| p.name.clone()).collect();
-            let mut m = CoSimulation::new(&args.model);
-            let k = m.add(Box::new(unit))?;
-            if let Some(table) = &inputs {
-                for (j, name) in table.names.iter().enumerate() {
-                    let t = table.clone();
-                    m.drive(k, name, Box::new(move |time| t.value(j, time)))?;
-                }
-            }
-            let mut results = Results::new(names, args.output.as_deref(), keep)?;
-            let opts = master_options(args, t0, tf, h);
-            let r = m.run(&opts, &mut |t, y| {
-                progress.update(t);
-                results.push(t, y).map_err(|e| {
-                    drake_fmu::import::Error::file(
-                        args.output.clone().unwrap_or_default(),
-                        e.to_string(),
-                    )
-                })
-            });
-            progress.done();
-            let outcome = r
-                .map(|s| (s.final_time, s.stopped))
-                .map_err(anyhow::Error::from);
-            Ok((results, outcome))
+            let names = unit.outputs().iter().map(|p| p.name.clone()).collect();
+            (Box::new(unit), names)
         }
         Interface::ModelExchange => {
             let sys = FmuSystem::new(
@@ -577,73 +556,51 @@ fn simulate_fmu(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
                     ..Default::default()
                 },
             )?;
-            let names: Vec<String> = sys.outputs().iter().map(|p| p.name.clone()).collect();
-            let in_index: Vec<(usize, usize)> = match &inputs {
-                Some(table) => table
-                    .names
-                    .iter()
-                    .enumerate()
-                    .map(|(j, n)| {
-                        sys.inputs()
-                            .iter()
-                            .position(|p| p.name == *n)
-                            .map(|i| (j, i))
-                            .with_context(|| {
-                                format!(
-                                    "{}: input column '{n}' is not an input of the FMU",
-                                    args.input.as_ref().unwrap().display()
-                                )
-                            })
-                    })
-                    .collect::<anyhow::Result<_>>()?,
-                None => Vec::new(),
-            };
-            let mut results = Results::new(names, args.output.as_deref(), keep)?;
+            let names = sys.outputs().iter().map(|p| p.name.clone()).collect();
             let tol = args.tolerance.or(de.tolerance).unwrap_or(1e-6);
             let mut so = SimulationOptions::with_tolerance(tol);
             so.atol = tol * 1e-2;
-            so.recording = drake_core::Recording::Off;
             so.max_step = h;
-            let mut run = || -> anyhow::Result<(f64, bool)> {
-                let mut sim = Simulator::new(&sys, t0, None, so.clone())?;
-                let nu = sys.inputs().len();
-                let mut u = vec![0.0; nu];
-                let mut y = vec![0.0; sys.outputs().len()];
-                let n = ((tf - t0) / h - 1e-9).ceil() as usize;
-                let set_u = |sim: &mut Simulator<'_, FmuSystem>,
-                             u: &mut Vec<f64>,
-                             t: f64|
-                 -> anyhow::Result<()> {
-                    if let Some(table) = &inputs {
-                        for &(j, i) in &in_index {
-                            u[i] = table.value(j, t);
-                        }
-                        sim.set_input(u)?;
-                    }
-                    Ok(())
-                };
-                set_u(&mut sim, &mut u, t0)?;
-                sim.advance_to(t0)?;
-                sim.output(&mut y)?;
-                results.push(t0, &y)?;
-                for k in 1..=n {
-                    let t = if k == n { tf } else { t0 + k as f64 * h };
-                    let adv = sim.advance_to(t)?;
-                    set_u(&mut sim, &mut u, t)?;
-                    sim.output(&mut y)?;
-                    results.push(sim.time(), &y)?;
-                    progress.update(t);
-                    if let drake_core::Advance::Stopped(ts) = adv {
-                        return Ok((ts, true));
-                    }
-                }
-                Ok((tf, false))
-            };
-            let outcome = run();
-            progress.done();
-            Ok((results, outcome))
+            let unit = SystemUnit::new(&md.model_name, Box::new(sys), so, false)?;
+            (Box::new(unit), names)
+        }
+    };
+    let mut m = CoSimulation::new(&args.model);
+    let k = m.add(unit)?;
+    if let Some(table) = &inputs {
+        for (j, name) in table.names.iter().enumerate() {
+            let t = table.clone();
+            m.drive(k, name, Box::new(move |time| t.value(j, time)))
+                .with_context(|| {
+                    format!("input file {}", args.input.as_ref().unwrap().display())
+                })?;
         }
     }
+    let keep = args.plot.is_some() || args.output.is_none();
+    let mut results = Results::new(names, args.output.as_deref(), keep)?;
+    let mut progress = Progress::new(t0, tf, !args.no_progress);
+    let opts = master_options(args, t0, tf, h);
+    let outcome = run_master(&mut m, &opts, args, &mut results, &mut progress);
+    Ok((results, outcome))
+}
+
+/// Runs the master, writing each row to `results`.
+fn run_master(
+    m: &mut CoSimulation,
+    opts: &MasterOptions,
+    args: &SimulateArgs,
+    results: &mut Results,
+    progress: &mut Progress,
+) -> Outcome {
+    let r = m.run(opts, &mut |t, y| {
+        progress.update(t);
+        results.push(t, y).map_err(|e| {
+            drake_fmu::import::Error::file(args.output.clone().unwrap_or_default(), e.to_string())
+        })
+    });
+    progress.done();
+    r.map(|s| (s.final_time, s.stopped))
+        .map_err(anyhow::Error::from)
 }
 
 fn simulate_ssp(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
@@ -703,16 +660,6 @@ fn simulate_ssp(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
     let mut results = Results::new(m.signal_names(), args.output.as_deref(), keep)?;
     let mut progress = Progress::new(t0, tf, !args.no_progress);
     let opts = master_options(args, t0, tf, h);
-    let r = m.run(&opts, &mut |t, y| {
-        progress.update(t);
-        results.push(t, y).map_err(|e| {
-            drake_fmu::import::Error::file(args.output.clone().unwrap_or_default(), e.to_string())
-        })
-    });
-    progress.done();
-    Ok((
-        results,
-        r.map(|s| (s.final_time, s.stopped))
-            .map_err(anyhow::Error::from),
-    ))
+    let outcome = run_master(&mut m, &opts, args, &mut results, &mut progress);
+    Ok((results, outcome))
 }
