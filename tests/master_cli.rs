@@ -242,3 +242,44 @@ fn info_and_validate_on_good_fmus() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("valid"));
 }
+
+#[test]
+fn the_tolerance_reaches_co_simulation_fmus_and_ssp_components() {
+    let d = scratch("cli_tolerance");
+    let tol_fmu = fmu("Tol");
+    let column = |args: &[&str], csv: &Path, name: &str| -> Vec<f64> {
+        let mut a = vec!["simulate"];
+        a.extend_from_slice(args);
+        a.extend_from_slice(&["--output", s(csv)]);
+        let o = drake(&a);
+        assert!(o.status.success(), "{args:?}: {}", text(&o));
+        Table::read(csv).column(name)
+    };
+    for interface in ["cs", "me"] {
+        let csv = d.join(format!("{interface}.csv"));
+        let base = [s(&tol_fmu), "--interface", interface];
+        // The FMU's default experiment says 1e-4; --tolerance overrides it.
+        let got = column(&base, &csv, "tol");
+        assert!(got.iter().all(|&t| t == 1e-4), "{interface}: {got:?}");
+        let mut a = base.to_vec();
+        a.extend_from_slice(&["--tolerance", "1e-7"]);
+        let got = column(&a, &csv, "tol");
+        assert!(got.iter().all(|&t| t == 1e-7), "{interface}: {got:?}");
+    }
+    // Both components of an SSP get it.
+    let ssp = d.join("tol.ssp");
+    let o = drake(&[
+        "compose",
+        "cascade",
+        s(&tol_fmu),
+        s(&tol_fmu),
+        "-o",
+        s(&ssp),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = d.join("ssp.csv");
+    for c in ["Tol_1.tol", "Tol_2.tol"] {
+        let got = column(&[s(&ssp), "--tolerance", "1e-7"], &csv, c);
+        assert!(got.iter().all(|&t| t == 1e-7), "{c}: {got:?}");
+    }
+}

@@ -98,8 +98,13 @@ pub struct SimulateArgs {
     /// Step-size control with this tolerance (needs FMUs that can roll back).
     #[arg(long, value_name = "TOL")]
     pub step_control: Option<f64>,
-    /// Relative tolerance (Model Exchange integrator; passed to FMUs).
-    #[arg(long)]
+    /// Relative tolerance of the FMUs' solvers. Every FMU gets it through fmi2SetupExperiment
+    /// (toleranceDefined = true): a Co-Simulation FMU and each SSP component for its own
+    /// solver; a Model Exchange FMU too, and our integrator of it uses rtol = atol = TOL
+    /// (absolute on the states). Default: each FMU's default experiment tolerance (a
+    /// Co-Simulation FMU without one gets none; the Model Exchange integrator 1e-6). Not the
+    /// master's step-size control tolerance (--step-control).
+    #[arg(long, value_name = "TOL")]
     pub tolerance: Option<f64>,
     /// Variables to record besides the outputs (SSP: `component.name`); repeatable.
     #[arg(long, value_name = "NAME")]
@@ -498,6 +503,7 @@ fn master_options(args: &SimulateArgs, t0: f64, tf: f64, h: f64) -> MasterOption
             max_step: h,
         }),
         output_interval: args.step_control.map(|_| h),
+        tolerance: args.tolerance,
         ..Default::default()
     }
 }
@@ -559,7 +565,6 @@ fn simulate_fmu(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
             let names = sys.outputs().iter().map(|p| p.name.clone()).collect();
             let tol = args.tolerance.or(de.tolerance).unwrap_or(1e-6);
             let mut so = SimulationOptions::with_tolerance(tol);
-            so.atol = tol * 1e-2;
             so.max_step = h;
             let unit = SystemUnit::new(&md.model_name, Box::new(sys), so, false)?;
             (Box::new(unit), names)

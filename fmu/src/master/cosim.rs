@@ -60,6 +60,11 @@ pub struct MasterOptions {
     pub max_loop_iterations: usize,
     /// Step-size control (needs rollback).
     pub step_control: Option<StepControl>,
+    /// The units' relative tolerance, given to each at initialization: FMUs through
+    /// `fmi2SetupExperiment` (toleranceDefined = true), [`SystemUnit`](super::SystemUnit)s
+    /// to their integrator (`rtol = atol`). `None`: each FMU's default experiment's (or none),
+    /// each system unit's own options.
+    pub tolerance: Option<f64>,
     /// Retry a discarded step with half the step size (needs rollback).
     pub retry_on_discard: bool,
     /// Retries of one step.
@@ -85,6 +90,7 @@ impl Default for MasterOptions {
             loop_tolerance: 1e-10,
             max_loop_iterations: 100,
             step_control: None,
+            tolerance: None,
             retry_on_discard: true,
             max_retries: 10,
             consistent_outputs: true,
@@ -408,7 +414,7 @@ impl CoSimulation {
             zero_inputs: false,
         };
         for u in self.units.iter_mut() {
-            u.enter_initialization(t0, Some(tf))?;
+            u.enter_initialization(t0, Some(tf), opts.tolerance)?;
         }
         self.exchange(&plan, &mut st, t0, opts, true)?;
         for u in self.units.iter_mut() {

@@ -32,8 +32,15 @@ pub trait Unit {
     fn output_names(&self) -> Vec<String>;
     /// Whether output `o` depends directly on input `i` (at the same instant).
     fn feedthrough(&self, o: usize, i: usize) -> bool;
-    /// Enters initialization (FMUs: setup experiment, start values, initialization mode).
-    fn enter_initialization(&mut self, t0: f64, stop: Option<f64>) -> Result<()>;
+    /// Enters initialization (FMUs: setup experiment, start values, initialization mode) at
+    /// `t0`, with the stop time and the relative tolerance the run asks for (`None`: the
+    /// unit's default; see [`MasterOptions::tolerance`](super::MasterOptions::tolerance)).
+    fn enter_initialization(
+        &mut self,
+        t0: f64,
+        stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Result<()>;
     /// Leaves initialization.
     fn exit_initialization(&mut self) -> Result<()>;
     /// Sets the inputs (held until the next call).
@@ -170,8 +177,14 @@ impl Unit for FmuUnit {
         }
         depends(self.inst.fmu(), ov.index, self.inputs[i].index)
     }
-    fn enter_initialization(&mut self, t0: f64, stop: Option<f64>) -> Result<()> {
-        self.inst.setup_experiment(self.tolerance, t0, stop)?;
+    fn enter_initialization(
+        &mut self,
+        t0: f64,
+        stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Result<()> {
+        self.inst
+            .setup_experiment(tolerance.or(self.tolerance), t0, stop)?;
         apply_start_values(&self.inst, self.inst.fmu(), &self.start_values)?;
         self.inst.enter_initialization_mode()
     }
@@ -300,7 +313,20 @@ impl Unit for SystemUnit {
     fn feedthrough(&self, o: usize, i: usize) -> bool {
         self.sim.system().feedthrough(o, i)
     }
-    fn enter_initialization(&mut self, t0: f64, _stop: Option<f64>) -> Result<()> {
+    fn enter_initialization(
+        &mut self,
+        t0: f64,
+        _stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Result<()> {
+        if let Some(tol) = tolerance {
+            let opts = SimulationOptions {
+                rtol: tol,
+                atol: tol,
+                ..self.sim.options().clone()
+            };
+            self.sim.set_options(opts)?;
+        }
         Ok(self.sim.reset(t0, None)?)
     }
     fn exit_initialization(&mut self) -> Result<()> {
