@@ -385,3 +385,110 @@ create_container_fmu(cfg, Path(work), Path(out))
         y[last]
     );
 }
+
+/// fmpy's `simulate_fmu` on `fmu` with the keyword arguments `args`: the column names and the
+/// rows as numbers (Booleans as 0 and 1).
+fn fmpy_result(py: &Path, fmu: &Path, args: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let code = format!(
+        r#"
+import sys, json, fmpy
+r = fmpy.simulate_fmu(sys.argv[1], {args})
+print(json.dumps(list(r.dtype.names)))
+print(json.dumps([[float(v) for v in row] for row in r.tolist()]))
+"#
+    );
+    let out = run_python(py, &code, &[fmu.to_str().unwrap()]);
+    let mut lines = out.lines().filter(|l| l.starts_with('['));
+    let names = serde_json::from_str(lines.next().unwrap()).unwrap();
+    let rows = serde_json::from_str(lines.next().unwrap()).unwrap();
+    (names, rows)
+}
+
+#[test]
+fn start_values_of_every_type_hold_and_typed_outputs_are_recorded_as_fmpy_does() {
+    let d = scratch("start_values");
+    // y = k u + b with u and k given on the command line: an input no signal drives holds its
+    // start value.
+    let gain = fmu("Gain");
+    for interface in ["cs", "me"] {
+        let t = drake_csv(
+            &[
+                gain.to_str().unwrap(),
+                "--interface",
+                interface,
+                "--start",
+                "u=1.5",
+                "--start",
+                "k=3",
+            ],
+            &d.join(format!("gain_{interface}.csv")),
+        );
+        let y = t.column("y");
+        assert!(y.iter().all(|&v| v == 4.5), "{interface}: {y:?}");
+    }
+    // A feedthrough of every type (Enumeration start 2, refusing 0): the start values of the
+    // model description, then others of every type from the command line.
+    let feed = fmu("Feed");
+    let given = [
+        "int_in=-4",
+        "enum_in=3",
+        "bool_in=false",
+        "real_in=-2.5",
+        "s=abc",
+    ];
+    let ours = |interface: &str, starts: &[&str]| -> Table {
+        let mut a = vec![feed.to_str().unwrap(), "--interface", interface];
+        for s in starts {
+            a.extend_from_slice(&["--start", s]);
+        }
+        drake_csv(
+            &a,
+            &d.join(format!("feed_{interface}_{}.csv", starts.len())),
+        )
+    };
+    let default_row = [0.5, 5.0, 3.0, 2.0, 1.0];
+    let given_row = [-2.5, 3.0, -4.0, 3.0, 0.0];
+    let header = ["time", "real_out", "len", "int_out", "enum_out", "bool_out"];
+    for interface in ["cs", "me"] {
+        for (starts, row) in [(&[][..], default_row), (&given[..], given_row)] {
+            let t = ours(interface, starts);
+            assert_eq!(t.header, header, "{interface}");
+            assert_eq!(t.rows.len(), 5, "{interface}");
+            for r in &t.rows {
+                assert_eq!(r[1..], row, "{interface} {starts:?}");
+            }
+            let Some(py) = python() else { continue };
+            let fmi_type = if interface == "cs" {
+                "CoSimulation"
+            } else {
+                "ModelExchange"
+            };
+            let sv: Vec<String> = starts
+                .iter()
+                .map(|s| {
+                    let (n, v) = s.split_once('=').unwrap();
+                    let v = match v {
+                        "false" => "False".to_string(),
+                        "true" => "True".to_string(),
+                        v if v.parse::<f64>().is_ok() => v.to_string(),
+                        v => format!("'{v}'"),
+                    };
+                    format!("'{n}': {v}")
+                })
+                .collect();
+            let (names, rows) = fmpy_result(
+                &py,
+                &feed,
+                &format!(
+                    "fmi_type='{fmi_type}', stop_time=1, output_interval=0.25, start_values={{{}}}",
+                    sv.join(", ")
+                ),
+            );
+            assert_eq!(names, t.header, "{interface}: fmpy's columns");
+            assert_eq!(rows.len(), t.rows.len(), "{interface}: fmpy's rows");
+            for (a, b) in rows.iter().zip(&t.rows) {
+                assert_eq!(a, b, "{interface} {starts:?}: fmpy vs ours");
+            }
+        }
+    }
+}

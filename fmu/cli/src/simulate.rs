@@ -563,10 +563,12 @@ fn simulate_fmu(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
                 },
             )?;
             let names = sys.outputs().iter().map(|p| p.name.clone()).collect();
+            let u0 = sys.input_starts().to_vec();
             let tol = args.tolerance.or(de.tolerance).unwrap_or(1e-6);
             let mut so = SimulationOptions::with_tolerance(tol);
             so.max_step = h;
-            let unit = SystemUnit::new(&md.model_name, Box::new(sys), so, false)?;
+            let unit = SystemUnit::new(&md.model_name, Box::new(sys), so, false)?
+                .with_input_starts(&u0)?;
             (Box::new(unit), names)
         }
     };

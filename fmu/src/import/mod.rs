@@ -28,5 +28,5 @@ pub use error::{Error, Result};
 pub use fmu::{file_uri, Fmu, Interface, LIBRARY_SUFFIX, PLATFORM};
 pub use instance::{FmuState, Instance, InstanceOptions, LogMessage};
 pub use library::{preload_libpython, FmuLibrary};
-pub(crate) use system::{apply_start_values, depends, PortGroup};
+pub(crate) use system::{apply_start_values, depends, input_start, ports, PortGroup};
 pub use system::{FmuSystem, FmuSystemOptions, Port, PortType, StartValue};

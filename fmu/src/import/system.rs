@@ -44,8 +44,9 @@ use super::instance::{Instance, InstanceOptions};
 
 type CoreResult<T> = drake_core::Result<T>;
 
-/// The FMI type of a port; values travel as `f64` (Integer rounded, Boolean `!= 0`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The FMI type of a port; values travel as `f64` (Integer rounded, Boolean `!= 0`). The
+/// order of the variants is fmpy's order of result columns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum PortType {
     /// fmi2Real.
     Real,
@@ -213,6 +214,7 @@ pub struct FmuSystem {
     interface: Interface,
     inputs: Vec<Port>,
     outputs: Vec<Port>,
+    input_start: Vec<f64>,
     in_group: PortGroup,
     out_group: PortGroup,
     /// feedthrough[o][i]
@@ -331,6 +333,69 @@ pub(crate) fn depends(fmu: &Fmu, o: usize, i: usize) -> bool {
     }
 }
 
+/// The inputs and outputs of `fmu` (String variables do not travel as signals), with the
+/// variables `extra_outputs` read as outputs too. Outputs are ordered as fmpy records them
+/// (Real, then Integer and Enumeration, then Boolean; each in model-description order), so
+/// that result files have the same columns.
+pub(crate) fn ports(fmu: &Fmu, extra_outputs: &[String]) -> Result<(Vec<Port>, Vec<Port>)> {
+    let md = fmu.model_description();
+    let mut inputs = Vec::new();
+    let mut outputs = Vec::new();
+    for (k, v) in md.model_variables.iter().enumerate() {
+        match (v.causality, Port::of(v, k)) {
+            (Causality::Input, Some(p)) => inputs.push(p),
+            (Causality::Output, Some(p)) => outputs.push(p),
+            _ => {}
+        }
+    }
+    for extra in extra_outputs {
+        let v = fmu.variable_or_err(extra)?;
+        if outputs.iter().any(|p| p.name == *extra) {
+            continue;
+        }
+        let k = md.index_of(extra).unwrap_or(1) as usize - 1;
+        let p = Port::of(v, k).ok_or_else(|| {
+            Error::variable(
+                fmu.path(),
+                format!("variable '{extra}'"),
+                "a String variable cannot be an output signal",
+            )
+        })?;
+        outputs.push(p);
+    }
+    outputs.sort_by_key(|p| (p.ty as u8, p.index));
+    Ok((inputs, outputs))
+}
+
+/// The value input `port` holds while no signal drives it: its value in `start_values` (a
+/// `--start`), else its start value in the model description, else 0.
+pub(crate) fn input_start(fmu: &Fmu, port: &Port, start_values: &[(String, StartValue)]) -> f64 {
+    let given = start_values
+        .iter()
+        .rev()
+        .find(|(n, _)| *n == port.name)
+        .and_then(|(_, v)| match v {
+            StartValue::Number(x) => Some(*x),
+            StartValue::Text(t) if t == "true" => Some(1.0),
+            StartValue::Text(t) if t == "false" => Some(0.0),
+            StartValue::Text(_) => None,
+        });
+    given.unwrap_or_else(|| {
+        match fmu
+            .model_description()
+            .model_variables
+            .get(port.index)
+            .map(|v| &v.kind)
+        {
+            Some(VariableKind::Real(r)) => r.start.unwrap_or(0.0),
+            Some(VariableKind::Integer(i)) => i.start.unwrap_or(0) as f64,
+            Some(VariableKind::Enumeration(e)) => e.start.unwrap_or(0) as f64,
+            Some(VariableKind::Boolean(b)) => b.start.unwrap_or(false) as u8 as f64,
+            _ => 0.0,
+        }
+    })
+}
+
 impl FmuSystem {
     /// Instantiates and initializes `fmu` (setup, start values, initialization mode, and for
     /// Model Exchange the initial event iteration), ready to simulate from the start time.
@@ -357,38 +422,11 @@ impl FmuSystem {
                 format!("communication step {step} must be finite and > 0"),
             ));
         }
-        let mut inputs = Vec::new();
-        let mut outputs = Vec::new();
-        for (k, v) in md.model_variables.iter().enumerate() {
-            match v.causality {
-                Causality::Input => {
-                    if let Some(p) = Port::of(v, k) {
-                        inputs.push(p);
-                    }
-                }
-                Causality::Output => {
-                    if let Some(p) = Port::of(v, k) {
-                        outputs.push(p);
-                    }
-                }
-                _ => {}
-            }
-        }
-        for extra in &options.extra_outputs {
-            let v = fmu.variable_or_err(extra)?;
-            let k = md.index_of(extra).unwrap_or(1) as usize - 1;
-            if outputs.iter().any(|p| p.name == *extra) {
-                continue;
-            }
-            let p = Port::of(v, k).ok_or_else(|| {
-                Error::variable(
-                    fmu.path(),
-                    format!("variable '{extra}'"),
-                    "a String variable cannot be an output signal",
-                )
-            })?;
-            outputs.push(p);
-        }
+        let (inputs, outputs) = ports(fmu, &options.extra_outputs)?;
+        let input_start = inputs
+            .iter()
+            .map(|p| input_start(fmu, p, &options.start_values))
+            .collect();
         let feed: Vec<Vec<bool>> = outputs
             .iter()
             .map(|o| {
@@ -494,6 +532,7 @@ impl FmuSystem {
             started: Cell::new(false),
             inputs,
             outputs,
+            input_start,
         };
         let mut x0 = vec![0.0; sys.num_states()];
         match interface {
@@ -555,6 +594,12 @@ impl FmuSystem {
     /// The output ports.
     pub fn outputs(&self) -> &[Port] {
         &self.outputs
+    }
+
+    /// The value each input holds while no signal drives it (its start value: given, else
+    /// the model description's, else 0).
+    pub fn input_starts(&self) -> &[f64] {
+        &self.input_start
     }
 
     /// The Co-Simulation communication step.

@@ -413,7 +413,8 @@ impl CoSimulation {
             discarder: None,
             zero_inputs: false,
         };
-        for u in self.units.iter_mut() {
+        for (k, u) in self.units.iter_mut().enumerate() {
+            u.input_starts(&mut st.u[plan.u_off[k]..plan.u_off[k + 1]]);
             u.enter_initialization(t0, Some(tf), opts.tolerance)?;
         }
         self.exchange(&plan, &mut st, t0, opts, true)?;
@@ -579,7 +580,9 @@ impl CoSimulation {
         for i in a..b {
             let v = match plan.external[i] {
                 Some(e) => (self.externals[e].1)(t),
-                None if st.zero_inputs && !plan.sources[i].is_empty() => 0.0,
+                // Nothing drives it: it holds its start value.
+                None if plan.sources[i].is_empty() => continue,
+                None if st.zero_inputs => 0.0,
                 None => {
                     let mut v = 0.0;
                     for &(src, f, o) in &plan.sources[i] {

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use drake_core::{SimulationOptions, Simulator, SimulatorState, System};
 use drake_xml::fmi2::Causality;
 
-use crate::import::{apply_start_values, depends, PortGroup};
+use crate::import::{apply_start_values, depends, input_start, ports, PortGroup};
 use crate::import::{
     Error, Fmu, FmuState, Instance, InstanceOptions, Interface, Port, Result, StartValue,
 };
@@ -43,6 +43,11 @@ pub trait Unit {
     ) -> Result<()>;
     /// Leaves initialization.
     fn exit_initialization(&mut self) -> Result<()>;
+    /// The values the inputs hold while no connection or signal drives them (FMUs: their
+    /// start values); zero by default.
+    fn input_starts(&self, u: &mut [f64]) {
+        u.fill(0.0);
+    }
     /// Sets the inputs (held until the next call).
     fn set_inputs(&mut self, u: &[f64]) -> Result<()>;
     /// Reads the outputs at the current time.
@@ -74,6 +79,7 @@ pub struct FmuUnit {
     inst: Instance,
     inputs: Vec<Port>,
     outputs: Vec<Port>,
+    input_start: Vec<f64>,
     in_group: PortGroup,
     out_group: PortGroup,
     start_values: Vec<(String, StartValue)>,
@@ -105,26 +111,11 @@ impl FmuUnit {
             cs.can_get_and_set_fmu_state,
             cs.can_handle_variable_communication_step_size,
         );
-        let mut inputs = Vec::new();
-        let mut outputs = Vec::new();
-        for (k, v) in md.model_variables.iter().enumerate() {
-            let p = Port::of(v, k);
-            match (v.causality, p) {
-                (Causality::Input, Some(p)) => inputs.push(p),
-                (Causality::Output, Some(p)) => outputs.push(p),
-                _ => {}
-            }
-        }
-        for e in extra_outputs {
-            if outputs.iter().any(|p| p.name == *e) {
-                continue;
-            }
-            let v = fmu.variable_or_err(e)?;
-            let k = md.index_of(e).unwrap_or(1) as usize - 1;
-            if let Some(p) = Port::of(v, k) {
-                outputs.push(p);
-            }
-        }
+        let (inputs, outputs) = ports(fmu, extra_outputs)?;
+        let input_start = inputs
+            .iter()
+            .map(|p| input_start(fmu, p, &start_values))
+            .collect();
         let inst = fmu.instantiate(name, Interface::CoSimulation, options)?;
         if options.logging {
             let _ = inst.set_debug_logging(true);
@@ -134,6 +125,7 @@ impl FmuUnit {
             out_group: PortGroup::new(&outputs),
             inputs,
             outputs,
+            input_start,
             tolerance: md.default_experiment.as_ref().and_then(|d| d.tolerance),
             inst,
             start_values,
@@ -190,6 +182,9 @@ impl Unit for FmuUnit {
     }
     fn exit_initialization(&mut self) -> Result<()> {
         self.inst.exit_initialization_mode()
+    }
+    fn input_starts(&self, u: &mut [f64]) {
+        u.copy_from_slice(&self.input_start);
     }
     #[inline]
     fn set_inputs(&mut self, u: &[f64]) -> Result<()> {
@@ -268,6 +263,7 @@ impl Unit for FmuUnit {
 pub struct SystemUnit {
     name: String,
     sim: Simulator<Box<dyn System>>,
+    input_start: Vec<f64>,
     saved: [SimulatorState; 2],
     rollback: bool,
 }
@@ -288,10 +284,19 @@ impl SystemUnit {
         let saved = [sim.snapshot(), sim.snapshot()];
         Ok(SystemUnit {
             name: name.to_string(),
+            input_start: vec![0.0; sim.input().len()],
             sim,
             saved,
             rollback,
         })
+    }
+
+    /// The values the inputs hold while nothing drives them (default zero), e.g. an imported
+    /// FMU's [`FmuSystem::input_starts`](crate::import::FmuSystem::input_starts).
+    pub fn with_input_starts(mut self, u0: &[f64]) -> Result<Self> {
+        self.sim.set_input(u0)?;
+        self.input_start.copy_from_slice(u0);
+        Ok(self)
     }
 
     /// The simulator (time, state, options, the system).
@@ -332,6 +337,9 @@ impl Unit for SystemUnit {
     fn exit_initialization(&mut self) -> Result<()> {
         // The initial state for the inputs set during initialization.
         Ok(self.sim.reset(self.sim.time(), None)?)
+    }
+    fn input_starts(&self, u: &mut [f64]) {
+        u.copy_from_slice(&self.input_start);
     }
     #[inline]
     fn set_inputs(&mut self, u: &[f64]) -> Result<()> {
