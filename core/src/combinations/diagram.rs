@@ -1,10 +1,8 @@
 //! The diagram builder and the diagram system.
 
 use crate::error::{Error, Result};
-use crate::framework::{EventOutcome, Frame, Parameter, SampleTime, System};
+use crate::framework::{EventOutcome, Frame, Parameter, SampleTime, System, SystemKind};
 use std::cell::RefCell;
-
-use super::kind::SystemKind;
 
 /// A handle to a part of a [`DiagramBuilder`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -801,6 +799,17 @@ impl System for Diagram {
             .flat_map(|b| {
                 b.sys
                     .integer_parameters()
+                    .into_iter()
+                    .map(move |j| b.p_off + j)
+            })
+            .collect()
+    }
+    fn boolean_parameters(&self) -> Vec<usize> {
+        self.blocks
+            .iter()
+            .flat_map(|b| {
+                b.sys
+                    .boolean_parameters()
                     .into_iter()
                     .map(move |j| b.p_off + j)
             })

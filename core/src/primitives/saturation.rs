@@ -168,10 +168,10 @@ impl<S: System> System for Saturated<S> {
     fn is_smooth(&self) -> bool {
         false
     }
-    fn kind(&self) -> crate::combinations::SystemKind {
+    fn kind(&self) -> crate::framework::SystemKind {
         // Saturation is nonlinear, and its modes are not the hybrid modes of the manual.
-        crate::combinations::SystemKind {
-            structure: crate::combinations::Structure::General,
+        crate::framework::SystemKind {
+            structure: crate::framework::Structure::General,
             ..self.inner.kind()
         }
     }
@@ -338,6 +338,9 @@ impl<S: System> System for Saturated<S> {
     }
     fn integer_parameters(&self) -> Vec<usize> {
         self.inner.integer_parameters()
+    }
+    fn boolean_parameters(&self) -> Vec<usize> {
+        self.inner.boolean_parameters()
     }
     fn parameters(&self) -> Vec<Parameter> {
         self.inner.parameters()
