@@ -49,6 +49,7 @@ fn simulate_writes_csv_in_fmpys_layout_and_a_plot() {
             s(&csv),
             "--plot",
             s(plot),
+            "--no-events",
         ]);
         assert!(o.status.success(), "{}", text(&o));
         let first = std::fs::read_to_string(&csv).unwrap();

@@ -492,3 +492,65 @@ fn start_values_of_every_type_hold_and_typed_outputs_are_recorded_as_fmpy_does()
         }
     }
 }
+
+#[test]
+fn event_instants_are_recorded_before_and_after_as_fmpy_does() {
+    let Some(py) = python() else { return };
+    let d = scratch("event_rows");
+    let bb = fmu("BouncingBall");
+    let ours = drake_csv(
+        &[
+            bb.to_str().unwrap(),
+            "--stop-time",
+            "2",
+            "--step-size",
+            "0.01",
+            "--interface",
+            "me",
+            "--tolerance",
+            "1e-8",
+        ],
+        &d.join("ours.csv"),
+    );
+    let theirs = fmpy_csv(
+        &py,
+        &bb,
+        &d.join("fmpy.csv"),
+        "fmi_type='ModelExchange', stop_time=2, output_interval=0.01, relative_tolerance=1e-8",
+    );
+    assert_eq!(ours.header, theirs.header);
+    // Event instants: two rows at one time, the ball falling before and rising after.
+    let events = |t: &Table| -> Vec<(f64, f64, f64)> {
+        let (time, v) = (t.column("time"), t.column("v"));
+        (1..time.len())
+            .filter(|&k| time[k] == time[k - 1])
+            .map(|k| (time[k], v[k - 1], v[k]))
+            .collect()
+    };
+    let (eo, et) = (events(&ours), events(&theirs));
+    assert!(eo.len() >= 4, "{eo:?}");
+    assert_eq!(eo.len(), et.len(), "ours {eo:?}\nfmpy {et:?}");
+    let g = 9.81f64;
+    let t1 = (2.0 / g).sqrt();
+    assert!(
+        (eo[0].0 - t1).abs() < 1e-7,
+        "first impact {} vs {t1}",
+        eo[0].0
+    );
+    for (o, t) in eo.iter().zip(&et) {
+        assert!(
+            (o.0 - t.0).abs() < 1e-5,
+            "impact at {} (ours) vs {} (fmpy)",
+            o.0,
+            t.0
+        );
+        assert!(o.1 < 0.0 && o.2 > 0.0, "ours {o:?}");
+        assert!(
+            (o.1 - t.1).abs() < 1e-4 && (o.2 - t.2).abs() < 1e-4,
+            "{o:?} vs {t:?}"
+        );
+    }
+    // Besides the event rows, the rows are the same communication points.
+    let regular = |t: &Table| t.column("time").len() - 2 * events(t).len();
+    assert_eq!(regular(&ours), regular(&theirs));
+}

@@ -106,6 +106,12 @@ pub struct SimulateArgs {
     /// master's step-size control tolerance (--step-control).
     #[arg(long, value_name = "TOL")]
     pub tolerance: Option<f64>,
+    /// Do not record event instants. By default, as fmpy, each event inside a communication
+    /// step of a Model Exchange FMU gets two rows at its time, the values just before and just
+    /// after it (an event on a communication point: the row before it, then the point's row).
+    /// Co-Simulation FMUs do not tell their events: their rows are the communication points.
+    #[arg(long)]
+    pub no_events: bool,
     /// Variables to record besides the outputs (SSP: `component.name`); repeatable.
     #[arg(long, value_name = "NAME")]
     pub record: Vec<String>,
@@ -504,6 +510,7 @@ fn master_options(args: &SimulateArgs, t0: f64, tf: f64, h: f64) -> MasterOption
         }),
         output_interval: args.step_control.map(|_| h),
         tolerance: args.tolerance,
+        record_events: !args.no_events,
         ..Default::default()
     }
 }

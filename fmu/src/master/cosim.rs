@@ -73,6 +73,12 @@ pub struct MasterOptions {
     /// outputs again, so outputs at a communication point are consistent with the inputs
     /// there. `false` gives plain Jacobi/Gauss-Seidel as fmpy's `simulate_ssp` and ecos do.
     pub consistent_outputs: bool,
+    /// Record the outputs just before and just after each event inside a step, at the event
+    /// time, as fmpy does for Model Exchange (from units that know them, see
+    /// [`Unit::event_rows`]; the other units' outputs in such a row are the newest known,
+    /// those held over the step). An event on a communication point adds only the row
+    /// before it (the point's own row is the one after).
+    pub record_events: bool,
     /// Connected inputs read 0 during the first step (what fmpy's `simulate_ssp` does: it
     /// initialises every connector to 0), for comparisons.
     pub zero_initial_inputs: bool,
@@ -94,6 +100,7 @@ impl Default for MasterOptions {
             retry_on_discard: true,
             max_retries: 10,
             consistent_outputs: true,
+            record_events: false,
             zero_initial_inputs: false,
         }
     }
@@ -412,8 +419,16 @@ impl CoSimulation {
             },
             discarder: None,
             zero_inputs: false,
+            y_prev: Vec::new(),
+            row: Vec::new(),
+            cursor: vec![0; self.units.len()],
         };
+        if opts.record_events {
+            st.y_prev = st.y.clone();
+            st.row = st.y.clone();
+        }
         for (k, u) in self.units.iter_mut().enumerate() {
+            u.record_events(opts.record_events);
             u.input_starts(&mut st.u[plan.u_off[k]..plan.u_off[k + 1]]);
             u.enter_initialization(t0, Some(tf), opts.tolerance)?;
         }
@@ -450,6 +465,9 @@ impl CoSimulation {
                     u.save(0)?;
                 }
                 st.y_save.copy_from_slice(&st.y);
+            }
+            if opts.record_events {
+                st.y_prev.copy_from_slice(&st.y);
             }
             let mut retries = 0;
             let outcome = loop {
@@ -511,6 +529,9 @@ impl CoSimulation {
                 StepOutcome::Terminated(ts) => {
                     st.summary.stopped = true;
                     st.summary.final_time = ts;
+                    if opts.record_events {
+                        self.record_event_rows(&plan, &mut st, ts, true, record)?;
+                    }
                     record(ts, &st.y)?;
                     break;
                 }
@@ -518,8 +539,14 @@ impl CoSimulation {
                     st.zero_inputs = false;
                     t += hh;
                     st.summary.steps += 1;
-                    if (t - t_out).abs() <= 1e-9 * out_dt.max(t.abs() * 1e-3) {
+                    let on_grid = (t - t_out).abs() <= 1e-9 * out_dt.max(t.abs() * 1e-3);
+                    if on_grid {
                         t = t_out;
+                    }
+                    if opts.record_events {
+                        self.record_event_rows(&plan, &mut st, t, on_grid, record)?;
+                    }
+                    if on_grid {
                         record(t, &st.y)?;
                         k_out += 1;
                     }
@@ -531,6 +558,49 @@ impl CoSimulation {
             u.terminate()?;
         }
         Ok(st.summary.clone())
+    }
+
+    /// Records the units' event rows of the step that ended at `t_end` in time order (each
+    /// row holds the newest outputs of every unit), then forgets them. With `on_grid`, an
+    /// event at `t_end` gets only its row before (the communication point's row follows).
+    fn record_event_rows(
+        &mut self,
+        plan: &Plan,
+        st: &mut State,
+        t_end: f64,
+        on_grid: bool,
+        record: &mut dyn FnMut(f64, &[f64]) -> Result<()>,
+    ) -> Result<()> {
+        st.row.copy_from_slice(&st.y_prev);
+        st.cursor.fill(0);
+        loop {
+            let mut next: Option<(usize, f64)> = None;
+            for (k, u) in self.units.iter().enumerate() {
+                if let Some(r) = u.event_rows() {
+                    if st.cursor[k] < r.len() {
+                        let te = r.time(st.cursor[k]);
+                        if next.is_none_or(|(_, b)| te < b) {
+                            next = Some((k, te));
+                        }
+                    }
+                }
+            }
+            let Some((k, te)) = next else { break };
+            let r = self.units[k].event_rows().expect("a unit with rows");
+            let j = st.cursor[k];
+            let (c, d) = (plan.y_off[k], plan.y_off[k + 1]);
+            st.row[c..d].copy_from_slice(r.before(j));
+            record(te, &st.row)?;
+            st.row[c..d].copy_from_slice(r.after(j));
+            if !(on_grid && (t_end - te).abs() <= 1e-9 * (1.0 + t_end.abs())) {
+                record(te, &st.row)?;
+            }
+            st.cursor[k] += 1;
+        }
+        for u in self.units.iter_mut() {
+            u.clear_event_rows();
+        }
+        Ok(())
     }
 
     fn rollback(&mut self, st: &mut State) -> Result<()> {
@@ -859,6 +929,10 @@ struct State {
     summary: RunSummary,
     discarder: Option<usize>,
     zero_inputs: bool,
+    /// Event rows: the outputs at the step's start, the row being written, a cursor per unit.
+    y_prev: Vec<f64>,
+    row: Vec<f64>,
+    cursor: Vec<usize>,
 }
 
 /// Strongly connected components of the graph `succ`, sources first (Tarjan's algorithm

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use drake_core::{SimulationOptions, Simulator, SimulatorState, System};
+use drake_core::{EventRows, SimulationOptions, Simulator, SimulatorState, System};
 use drake_xml::fmi2::Causality;
 
 use crate::import::{apply_start_values, depends, input_start, ports, PortGroup};
@@ -72,6 +72,16 @@ pub trait Unit {
     fn terminate(&mut self) -> Result<()> {
         Ok(())
     }
+    /// Asks the unit to keep its outputs just before and after each event inside its steps,
+    /// when it knows them (a [`SystemUnit`]; a Co-Simulation FMU does not tell).
+    fn record_events(&mut self, _on: bool) {}
+    /// The event rows kept since the last [`clear_event_rows`](Unit::clear_event_rows) (a
+    /// [`restore`](Unit::restore) drops those of the steps it undoes).
+    fn event_rows(&self) -> Option<&EventRows> {
+        None
+    }
+    /// Forgets the event rows kept.
+    fn clear_event_rows(&mut self) {}
 }
 
 /// A Co-Simulation FMU instance as a unit.
@@ -381,7 +391,17 @@ impl Unit for SystemUnit {
         Ok(())
     }
     fn restore(&mut self, slot: usize) -> Result<()> {
+        self.sim.clear_event_rows();
         Ok(self.sim.restore(&self.saved[slot])?)
+    }
+    fn record_events(&mut self, on: bool) {
+        self.sim.record_event_outputs(on);
+    }
+    fn event_rows(&self) -> Option<&EventRows> {
+        self.sim.event_rows()
+    }
+    fn clear_event_rows(&mut self) {
+        self.sim.clear_event_rows();
     }
 }
 
