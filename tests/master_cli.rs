@@ -284,3 +284,88 @@ fn the_tolerance_reaches_co_simulation_fmus_and_ssp_components() {
         assert!(got.iter().all(|&t| t == 1e-7), "{c}: {got:?}");
     }
 }
+
+#[test]
+fn errors_are_messages_without_backtraces_even_with_rust_backtrace_set() {
+    let o = Command::new(drake_bin())
+        .args(["simulate", "/nonexistent/Model.fmu"])
+        .env("RUST_BACKTRACE", "1")
+        .env("RUST_LIB_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.starts_with("Error: ") && err.contains("/nonexistent/Model.fmu"),
+        "{err}"
+    );
+    assert!(!err.to_lowercase().contains("backtrace"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn info_prints_numbers_not_rust_debug() {
+    let o = drake(&["info", s(&fmu("BouncingBall"))]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("Experiment   start 0 stop 3 step 0.01\n"), "{t}");
+    assert!(t.contains(" parameter ") && t.contains(" tunable "), "{t}");
+    // An SSP with parameters.
+    let d = scratch("cli_info");
+    let ssp = d.join("gains.ssp");
+    let gain = fmu("Gain");
+    let o = drake(&[
+        "compose",
+        "cascade",
+        s(&gain),
+        s(&gain),
+        "-o",
+        s(&ssp),
+        "--stop-time",
+        "2.5",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = drake(&["info", s(&ssp)]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("stop 2.5"), "{t}");
+    for debug in ["Some(", "None", "Number(", "Text("] {
+        assert!(!t.contains(debug), "'{debug}' in {t}");
+    }
+}
+
+#[test]
+fn negative_numbers_are_values() {
+    let d = scratch("cli_negative");
+    let out = d.join("x.csv");
+    let o = drake(&[
+        "simulate",
+        s(&fmu("Dahlquist")),
+        "--start-time",
+        "-1",
+        "--stop-time",
+        "-0.5",
+        "--step-size",
+        "0.1",
+        "--start",
+        "x=-2",
+        "--output",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = Table::read(&out);
+    let (time, x) = (t.column("time"), t.column("x"));
+    assert_eq!((time[0], x[0]), (-1.0, -2.0));
+    assert_eq!(*time.last().unwrap(), -0.5);
+    // Dahlquist: x' = -k x from x(-1) = -2.
+    let exact = -2.0 * (-0.5f64).exp();
+    assert!((x.last().unwrap() - exact).abs() < 1e-6, "{x:?}");
+    // A negative stop time is a value, refused with a message about the times.
+    let o = drake(&["simulate", s(&fmu("Dahlquist")), "--stop-time", "-5"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).contains("stop time -5 must be after the start time 0"),
+        "{}",
+        text(&o)
+    );
+}

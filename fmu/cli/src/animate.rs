@@ -22,6 +22,7 @@ use drake_core::visualization::{animate_urdf, AnimationOptions, Plane};
 
 /// Arguments of `drake animate`.
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct AnimateArgs {
     /// The example: a URDF of examples/urdf by file stem (Acrobot, CartPole, FourBar, Iiwa7,
     /// Pendulum, ThreeLinkArm) or a hand-written example (BouncingBall, PendulumPlant).

@@ -27,6 +27,7 @@ pub enum Coupling {
 
 /// Arguments of `drake compose`.
 #[derive(Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct ComposeArgs {
     /// cascade or feedback.
     #[arg(value_enum)]

@@ -9,9 +9,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use drake_fmu::import::{Fmu, Interface};
+use drake_fmu::import::{Fmu, Interface, StartValue};
 use drake_fmu::ssp::Ssp;
-use drake_xml::fmi2::{Causality, VariableKind};
+use drake_xml::fmi2::VariableKind;
+
+use crate::simulate::format_g16;
 
 /// Arguments of `drake info`.
 #[derive(Args, Debug, Clone)]
@@ -52,10 +54,16 @@ pub fn describe_fmu(fmu: &Fmu) -> String {
         md.number_of_event_indicators.unwrap_or(0)
     ));
     if let Some(de) = &md.default_experiment {
-        line(format!(
-            "Experiment   start {:?} stop {:?} tolerance {:?} step {:?}",
-            de.start_time, de.stop_time, de.tolerance, de.step_size
-        ));
+        let parts: Vec<String> = [
+            ("start", de.start_time),
+            ("stop", de.stop_time),
+            ("tolerance", de.tolerance),
+            ("step", de.step_size),
+        ]
+        .iter()
+        .filter_map(|(n, v)| v.map(|v| format!("{n} {}", format_g16(v))))
+        .collect();
+        line(format!("Experiment   {}", parts.join(" ")));
     }
     line(String::new());
     line(format!(
@@ -63,24 +71,20 @@ pub fn describe_fmu(fmu: &Fmu) -> String {
         "Variable", "VR", "causality", "variability", "type", "start"
     ));
     for v in &md.model_variables {
-        let ty = match v.kind {
-            VariableKind::Real(_) => "Real",
-            VariableKind::Integer(_) => "Integer",
-            VariableKind::Boolean(_) => "Boolean",
-            VariableKind::String(_) => "String",
-            VariableKind::Enumeration(_) => "Enum",
-        };
         line(format!(
             "{:<28} {:>6} {:<11} {:<11} {:<8} {}",
             v.name,
             v.value_reference,
-            format!("{:?}", v.causality).to_lowercase(),
-            format!("{:?}", v.variability).to_lowercase(),
-            ty,
+            v.causality.as_str(),
+            v.variability.as_str(),
+            if matches!(v.kind, VariableKind::Enumeration(_)) {
+                "Enum"
+            } else {
+                v.kind.type_name()
+            },
             v.kind.start_string().unwrap_or_default()
         ));
     }
-    let _ = Causality::Input;
     s
 }
 
@@ -96,7 +100,8 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
         let d = ssp.description();
         println!("System       {} ({})", d.name, d.system.name);
         let (t0, tf) = ssp.default_experiment();
-        println!("Experiment   start {t0:?} stop {tf:?}");
+        let opt = |v: Option<f64>| v.map(format_g16).unwrap_or_else(|| "-".into());
+        println!("Experiment   start {} stop {}", opt(t0), opt(tf));
         println!("Components");
         for c in ssp.components() {
             let md = c.fmu.model_description();
@@ -116,7 +121,10 @@ pub fn run(args: &InfoArgs) -> anyhow::Result<()> {
                         ", parameters {}",
                         c.start_values
                             .iter()
-                            .map(|(n, v)| format!("{n}={v:?}"))
+                            .map(|(n, v)| match v {
+                                StartValue::Number(x) => format!("{n}={}", format_g16(*x)),
+                                StartValue::Text(t) => format!("{n}=\"{t}\""),
+                            })
                             .collect::<Vec<_>>()
                             .join(" ")
                     )

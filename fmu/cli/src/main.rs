@@ -2,6 +2,16 @@
 
 #![forbid(unsafe_code)]
 
-fn main() -> anyhow::Result<()> {
-    drake_cli::main()
+use std::process::ExitCode;
+
+/// Errors print as one message (the chain of causes, `{:#}`), never with a backtrace, even
+/// when `RUST_BACKTRACE` is set; the exit status is then 1.
+fn main() -> ExitCode {
+    match drake_cli::main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("Error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
 }

@@ -58,8 +58,9 @@ pub enum LoopSolverArg {
     Newton,
 }
 
-/// Arguments of `drake simulate`.
+/// Arguments of `drake simulate` (negative numbers are values: `--start-time -1`).
 #[derive(Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
     /// The FMU (.fmu), SSP (.ssp) or system structure description (.ssd).
     pub model: PathBuf,
@@ -358,9 +359,9 @@ impl InputTable {
             .collect();
         if header.first().map(|s| s.as_str()) != Some("time") {
             bail!(
-                "{}: the first column must be \"time\" (got {:?})",
+                "{}: the first column must be \"time\" (got \"{}\")",
                 path.display(),
-                header.first()
+                header.first().map(String::as_str).unwrap_or_default()
             );
         }
         let mut times = Vec::new();
