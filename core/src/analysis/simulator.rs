@@ -4,7 +4,7 @@
 //! [`Simulator`] is the stepping engine. It is a long-lived object that owns (or borrows:
 //! `&S`, `Box<dyn System>` and `Arc<S>` are systems too) its system and keeps everything a
 //! run needs between calls: the integrator's step-size memory, the event engine
-//! ([`EventEngine`](super::events::EventEngine): crossing references, the sample schedule),
+//! ([`EventEngine`]: crossing references, the sample schedule),
 //! the held input. It is used by [`simulate`], by exported FMUs (Co-Simulation steps with
 //! [`advance_to`](Simulator::advance_to); Model Exchange drives its event passes with
 //! [`event_pass`](Simulator::event_pass) while the importer integrates), and by the master's
