@@ -43,7 +43,7 @@ pub mod linalg;
 pub mod stochastic;
 
 pub use analysis::{
-    simulate, Advance, Integrator, PassReport, Recording, Simulation, SimulationError,
+    simulate, Advance, EventRows, Integrator, PassReport, Recording, Simulation, SimulationError,
     SimulationOptions, Simulator, SimulatorState, Stats,
 };
 pub use combinations::StructuredSystem;
