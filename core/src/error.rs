@@ -117,6 +117,27 @@ pub enum Error {
         /// The model's message.
         message: String,
     },
+    /// An iterative analysis did not reach its tolerance (no fixed point found, an orbit that
+    /// does not close, a point that is not an equilibrium): the best residual reached.
+    #[error("system '{system}': {what} (best residual {residual:e}, tolerance {tolerance:e})")]
+    NotConverged {
+        /// The system.
+        system: String,
+        /// What was sought and why it failed.
+        what: String,
+        /// The best residual reached (max-norm).
+        residual: f64,
+        /// The tolerance asked for.
+        tolerance: f64,
+    },
+    /// An optimization problem (a sum-of-squares program) is infeasible or the solver failed.
+    #[error("system '{system}': {message}")]
+    Infeasible {
+        /// The system (or program) concerned.
+        system: String,
+        /// The solver's status and what was being solved.
+        message: String,
+    },
     /// Writing a file (CSV, plot) failed.
     #[error("writing '{path}': {message}")]
     Io {

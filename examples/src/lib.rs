@@ -13,3 +13,8 @@ pub mod saturated_loop;
 pub use bouncing_ball::BouncingBall;
 pub use linear_gaussian::LinearGaussian;
 pub mod oscillator;
+pub mod rimless_wheel;
+pub mod van_der_pol;
+
+pub use rimless_wheel::RimlessWheel;
+pub use van_der_pol::VanDerPol;

@@ -1,9 +1,20 @@
-//! Simulation: the integrators, event location and the simulator that produces trajectories.
+//! Simulation (the integrators, event location and the simulator that produces trajectories)
+//! and the analysis tools of the manual's chapter 4, each working on any `&dyn System`
+//! (an imported FMU included): [`fixed_point`], [`linearization`] (with [`autodiff`] for
+//! exact Jacobians), [`stability`], [`lyapunov`].
 
 mod dop853;
 mod integrators;
 mod options;
 pub mod simulator;
+
+pub mod autodiff;
+pub mod fixed_point;
+pub mod linearization;
+pub mod lyapunov;
+pub mod schur;
+mod serialize;
+pub mod stability;
 
 pub use options::{Integrator, Recording, SimulationOptions, Stats};
 pub use simulator::{simulate, Advance, Simulation, SimulationError, Simulator};

@@ -1,0 +1,277 @@
+//! The analysis tools against independent references computed in the test: pydrake's
+//! MultibodyPlant linearization of the URDF plants, scipy's eigenvalues and Lyapunov
+//! solvers, scipy's long integrations of the Van der Pol oscillator, simulation.
+//!
+//! The Python side runs in the harness of `scripts/python-env.sh` (`$DRAKE_PYTHON`, else
+//! `target/pyenv/bin/python`); without it the cross-tool parts are skipped with a note, and
+//! in CI (`scripts/test.sh` sets `DRAKE_PYTHON`) a missing interpreter is a failure.
+
+use drake_core::analysis::linearization::{linearize, DerivativeMethod, LinearizeOptions};
+use drake_core::analysis::lyapunov::{solve_continuous_lyapunov, solve_discrete_lyapunov};
+use drake_core::analysis::schur::eigenvalues;
+use drake_core::analysis::stability::{stability, Verdict};
+use drake_core::multibody::RigidBodyPlant;
+use nalgebra::{Complex, DMatrix};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+/// The harness's Python, or `None` (with a note) when it is not installed.
+fn python() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("DRAKE_PYTHON") {
+        let p = PathBuf::from(p);
+        assert!(p.exists(), "DRAKE_PYTHON={} does not exist", p.display());
+        return Some(p);
+    }
+    let p = workspace().join("target/pyenv/bin/python");
+    if p.exists() {
+        Some(p)
+    } else {
+        eprintln!("note: no Python harness (scripts/python-env.sh); skipping the reference part");
+        None
+    }
+}
+
+/// Runs `code` with `input` on its standard input and parses its stdout as JSON.
+fn run_python(python: &Path, code: &str, input: &str) -> Value {
+    use std::io::Write;
+    let mut child = Command::new(python)
+        .arg("-c")
+        .arg(code)
+        .current_dir(workspace())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("running python");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().expect("python output");
+    assert!(
+        out.status.success(),
+        "python failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON from python")
+}
+
+fn matrix(v: &Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            r.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        })
+        .collect();
+    let (m, n) = (rows.len(), rows.first().map_or(0, |r| r.len()));
+    DMatrix::from_fn(m, n, |i, j| rows[i][j])
+}
+
+fn rows(m: &DMatrix<f64>) -> Value {
+    Value::from(
+        (0..m.nrows())
+            .map(|i| m.row(i).iter().copied().collect::<Vec<f64>>())
+            .collect::<Vec<_>>(),
+    )
+}
+
+const PYDRAKE_LINEARIZE: &str = r#"
+import json, sys
+import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.primitives import FirstOrderTaylorApproximation
+args = json.load(sys.stdin)
+out = []
+for case in args:
+    plant = MultibodyPlant(0.0)
+    Parser(plant).AddModels(case["urdf"])
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    plant.get_actuation_input_port().FixValue(ctx, np.array(case["u"]))
+    plant.SetPositionsAndVelocities(ctx, np.array(case["x"]))
+    lin = FirstOrderTaylorApproximation(
+        plant, ctx,
+        input_port_index=plant.get_actuation_input_port().get_index(),
+        output_port_index=plant.get_state_output_port().get_index())
+    out.append({"names": plant.GetStateNames(), "A": lin.A().tolist(), "B": lin.B().tolist(),
+                "C": lin.C().tolist(), "D": lin.D().tolist(), "f0": lin.f0().tolist()})
+print(json.dumps(out))
+"#;
+
+/// The URDF pendulum and acrobot linearized by Ridders' differences (our plant has no
+/// analytic Jacobian) match pydrake's MultibodyPlant linearization (autodiff) at general
+/// states and inputs and at the upright equilibria.
+#[test]
+fn urdf_plants_linearize_like_pydrake() {
+    let cases: Vec<(&str, Vec<f64>, Vec<f64>)> = vec![
+        ("Pendulum", vec![0.5, -0.3], vec![0.2]),
+        ("Pendulum", vec![std::f64::consts::PI, 0.0], vec![0.0]),
+        ("Acrobot", vec![0.5, -0.3, 0.2, 0.7], vec![0.3]),
+        (
+            "Acrobot",
+            vec![std::f64::consts::PI, 0.0, 0.0, 0.0],
+            vec![0.0],
+        ),
+    ];
+    let mut ours = Vec::new();
+    for (name, x, u) in &cases {
+        let path = workspace().join(format!("examples/urdf/{name}.urdf"));
+        let plant = RigidBodyPlant::from_urdf_file(&path).unwrap();
+        let lin = linearize(&plant, x, u, &LinearizeOptions::default()).unwrap();
+        assert_eq!(lin.method, DerivativeMethod::Ridders);
+        assert!(lin.error_estimate < 1e-8, "{name}: {}", lin.error_estimate);
+        ours.push((path, lin));
+    }
+    // The upright acrobot is an equilibrium, and an unstable one.
+    let acrobot = RigidBodyPlant::from_urdf_file(workspace().join("examples/urdf/Acrobot.urdf"));
+    let checked = LinearizeOptions {
+        equilibrium_tolerance: Some(1e-9),
+        ..Default::default()
+    };
+    let s = stability(&acrobot.unwrap(), &cases[3].1, &cases[3].2, &checked).unwrap();
+    assert_eq!(s.verdict, Verdict::Unstable);
+
+    let Some(py) = python() else { return };
+    let arg = Value::from(
+        cases
+            .iter()
+            .zip(&ours)
+            .map(|((_, x, u), (path, _))| {
+                serde_json::json!({"urdf": path.to_str().unwrap(), "x": x, "u": u})
+            })
+            .collect::<Vec<_>>(),
+    );
+    let theirs = run_python(&py, PYDRAKE_LINEARIZE, &arg.to_string());
+    for (k, ((name, _, _), (_, lin))) in cases.iter().zip(&ours).enumerate() {
+        let t = &theirs[k];
+        for (key, m) in [("A", &lin.a), ("B", &lin.b), ("C", &lin.c), ("D", &lin.d)] {
+            let r = matrix(&t[key]);
+            assert_eq!(r.shape(), m.shape(), "{name} {key}");
+            let err = (m - &r).amax();
+            // Ridders' differences are good to ~1e-10 here; pydrake's autodiff is exact.
+            assert!(
+                err < 1e-8,
+                "{name} case {k}: {key} differs by {err:e}\n{m}\n{r}"
+            );
+        }
+        // pydrake's affine term is f0 = f(x, u) - A x - B u.
+        let f0 = nalgebra::DVector::from_iterator(
+            lin.f.len(),
+            t["f0"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap()),
+        );
+        let x = nalgebra::DVector::from_column_slice(&lin.x);
+        let u = nalgebra::DVector::from_column_slice(&lin.u);
+        let f = f0 + matrix(&t["A"]) * x + matrix(&t["B"]) * u;
+        for (a, b) in lin.f.iter().zip(f.iter()) {
+            assert!((a - b).abs() < 1e-10, "{name}: f {a} vs {b}");
+        }
+    }
+    // Pydrake's names end in the joint names in our order.
+    let names = theirs[2]["names"].as_array().unwrap();
+    assert!(names[0].as_str().unwrap().contains(&ours[2].1.states[0]));
+}
+
+const SCIPY_LYAPUNOV: &str = r#"
+import json, sys
+import numpy as np
+import scipy.linalg as sl
+out = []
+for case in json.load(sys.stdin):
+    a, q = np.array(case["A"]), np.array(case["Q"])
+    ad = a / case["scale"]
+    ev = np.linalg.eigvals(a)
+    out.append({
+        # Our A^T X + X A + Q = 0 is scipy's a X + X a^T = q with a = A^T, q = -Q.
+        "Xc": sl.solve_continuous_lyapunov(a.T, -q).tolist(),
+        # Our A^T X A - X + Q = 0 is scipy's a X a^T - X + q = 0 with a = A^T.
+        "Xd": sl.solve_discrete_lyapunov(ad.T, q).tolist(),
+        "eig": [[float(z.real), float(z.imag)] for z in ev],
+    })
+print(json.dumps(out))
+"#;
+
+fn test_matrix(n: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(n, n, |i, j| {
+        ((i * 7 + j * 13 + 3) as f64 * 0.37).sin() * 2.0 - if i == j { n as f64 * 0.8 } else { 0.0 }
+    })
+}
+
+/// Eigenvalues and the continuous and discrete Lyapunov solutions against scipy
+/// (`numpy.linalg.eigvals`, `scipy.linalg.solve_continuous_lyapunov`,
+/// `solve_discrete_lyapunov`), for sizes 4 to 120 with complex and real eigenvalues.
+#[test]
+fn eigenvalues_and_lyapunov_match_scipy() {
+    let sizes = [4usize, 17, 60, 120];
+    let mut cases = Vec::new();
+    let mut ours = Vec::new();
+    for &n in &sizes {
+        let a = test_matrix(n);
+        let q = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                1.0 + (i % 3) as f64
+            } else {
+                0.2 / (1.0 + (i as f64 - j as f64).abs())
+            }
+        });
+        // Scaled so that the discrete system is Schur stable.
+        let scale = 2.0 * a.norm();
+        let xc = solve_continuous_lyapunov(&a, &q).unwrap();
+        let xd = solve_discrete_lyapunov(&(&a / scale), &q).unwrap();
+        let eig = eigenvalues(&a).unwrap();
+        cases.push(serde_json::json!({"A": rows(&a), "Q": rows(&q), "scale": scale}));
+        ours.push((a, xc, xd, eig));
+    }
+    let Some(py) = python() else { return };
+    let theirs = run_python(&py, SCIPY_LYAPUNOV, &Value::from(cases).to_string());
+    for (k, (a, xc, xd, eig)) in ours.iter().enumerate() {
+        let n = a.nrows();
+        let rel = |x: &DMatrix<f64>, r: &DMatrix<f64>| (x - r).norm() / r.norm();
+        let (rc, rd) = (matrix(&theirs[k]["Xc"]), matrix(&theirs[k]["Xd"]));
+        // Both backward stable: agreement to the condition number times eps (small here).
+        assert!(
+            rel(xc, &rc) < 1e-10,
+            "n = {n}: continuous {:e}",
+            rel(xc, &rc)
+        );
+        assert!(rel(xd, &rd) < 1e-10, "n = {n}: discrete {:e}", rel(xd, &rd));
+        let reference: Vec<Complex<f64>> = theirs[k]["eig"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| Complex::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect();
+        assert_eq!(reference.len(), eig.len());
+        // Each of ours has a reference eigenvalue within 1e-9 |A|, and vice versa.
+        let tol = 1e-9 * a.norm();
+        for (set, other) in [(eig, &reference), (&reference, eig)] {
+            for z in set.iter() {
+                let d = other
+                    .iter()
+                    .map(|w| (z - w).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(d < tol, "n = {n}: eigenvalue {z} has no match ({d:e})");
+            }
+        }
+    }
+}
