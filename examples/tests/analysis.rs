@@ -275,3 +275,114 @@ fn eigenvalues_and_lyapunov_match_scipy() {
         }
     }
 }
+
+const SCIPY_VAN_DER_POL: &str = r#"
+import json, sys
+import numpy as np
+from scipy.integrate import solve_ivp
+mu = json.load(sys.stdin)["mu"]
+f = lambda t, x: [x[1], mu * (1 - x[0] ** 2) * x[1] - x[0]]
+def top(t, x):
+    return x[1]
+top.direction = -1
+# A long run from (2, 0) settles on the cycle; the period is the time between the last two
+# maxima of x (where xdot crosses zero downwards).
+sol = solve_ivp(f, (0, 300), [2.0, 0.0], method="DOP853", rtol=1e-13, atol=1e-13, events=top)
+te, ye = sol.t_events[0], sol.y_events[0]
+period = te[-1] - te[-2]
+# The nontrivial Floquet multiplier of a planar cycle is exp(integral of div f = mu (1 - x^2)).
+g = lambda t, z: [z[1], mu * (1 - z[0] ** 2) * z[1] - z[0], mu * (1 - z[0] ** 2)]
+s2 = solve_ivp(g, (0, period), [ye[-1][0], ye[-1][1], 0.0], method="DOP853", rtol=1e-13, atol=1e-13)
+print(json.dumps({"period": period, "x_max": ye[-1][0], "multiplier": float(np.exp(s2.y[2, -1])),
+                  "periods": [te[-1] - te[-2], te[-2] - te[-3]]}))
+"#;
+
+/// The Van der Pol (mu = 1) cycle: its period against a long scipy solve_ivp run and its
+/// nontrivial Floquet multiplier against exp(integral of the divergence along the orbit).
+#[test]
+fn van_der_pol_cycle_matches_scipy() {
+    use drake_core::analysis::limit_cycle::{find_limit_cycle, LimitCycleOptions};
+    use drake_examples::VanDerPol;
+    let sys = VanDerPol::new(1.0).system();
+    let reference = python().map(|py| run_python(&py, SCIPY_VAN_DER_POL, r#"{"mu": 1.0}"#));
+    for segments in [1, 4] {
+        let opts = LimitCycleOptions {
+            segments,
+            ..Default::default()
+        };
+        let lc = find_limit_cycle(&sys, &[2.0, 0.0], &[], &opts).unwrap();
+        assert!(lc.stable);
+        assert!((lc.floquet_multipliers[lc.trivial_multiplier] - 1.0).norm() < 1e-7);
+        let Some(r) = &reference else { return };
+        let period = r["period"].as_f64().unwrap();
+        // The scipy run has converged: its last two periods agree.
+        let ps = r["periods"].as_array().unwrap();
+        assert!((ps[0].as_f64().unwrap() - ps[1].as_f64().unwrap()).abs() < 1e-10);
+        assert!(
+            (lc.period - period).abs() < 1e-8,
+            "period {} vs scipy {period}",
+            lc.period
+        );
+        let mult = r["multiplier"].as_f64().unwrap();
+        let ours = lc.floquet_multipliers[1 - lc.trivial_multiplier];
+        assert!(ours.im.abs() < 1e-12);
+        assert!(
+            (ours.re - mult).abs() < 1e-6 * mult,
+            "multiplier {} vs exp(int div) {mult}",
+            ours.re
+        );
+    }
+}
+
+/// The rimless wheel's rolling gait through the Poincare map across the collision guard:
+/// the closed-form post-collision speed, step time and multiplier cos(2 alpha)^2, and a
+/// simulation from the cycle's state repeats it step after step.
+#[test]
+fn rimless_wheel_cycle_is_confirmed_by_simulation() {
+    use drake_core::analysis::limit_cycle::{find_limit_cycle, LimitCycleOptions, Section};
+    use drake_core::{simulate, SimulationOptions};
+    use drake_examples::RimlessWheel;
+    let wheel = RimlessWheel::default();
+    let w = wheel.rolling_speed();
+    let opts = LimitCycleOptions {
+        section: Section::Event(0),
+        ..Default::default()
+    };
+    let guess = wheel.post_collision_state(1.3 * w);
+    let lc = find_limit_cycle(wheel.hybrid(), &guess, &[], &opts).unwrap();
+    assert!((lc.x0[2] - w).abs() < 1e-8, "speed {} vs {w}", lc.x0[2]);
+    assert!((lc.x0[1] - (wheel.gamma - wheel.alpha)).abs() < 1e-12);
+    assert!(
+        (lc.period - wheel.rolling_period()).abs() < 1e-8,
+        "{} vs {}",
+        lc.period,
+        wheel.rolling_period()
+    );
+    let nontrivial = lc.floquet_multipliers[1 - lc.trivial_multiplier];
+    assert!(lc.floquet_multipliers[lc.trivial_multiplier].norm() < 1e-5);
+    assert!(
+        (nontrivial.re - wheel.rolling_multiplier()).abs() < 1e-5,
+        "{nontrivial}"
+    );
+    assert!(lc.stable);
+    // Five steps from the cycle's state: collisions every period, each back at x0.
+    let sim = simulate(
+        wheel.hybrid(),
+        (0.0, 5.5 * lc.period),
+        Some(&lc.x0),
+        &SimulationOptions::with_tolerance(1e-12),
+    )
+    .unwrap();
+    let breaks = sim.state.break_times();
+    assert_eq!(breaks.len(), 5, "{breaks:?}");
+    for (k, &tb) in breaks.iter().enumerate() {
+        assert!(
+            (tb - (k + 1) as f64 * lc.period).abs() < 1e-8,
+            "step {k} at {tb}"
+        );
+        let after = sim.state.eval_after(tb);
+        for (a, b) in after.iter().zip(&lc.x0) {
+            assert!((a - b).abs() < 1e-8, "step {k}: {after:?} vs {:?}", lc.x0);
+        }
+    }
+}

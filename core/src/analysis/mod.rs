@@ -1,7 +1,7 @@
 //! Simulation (the integrators, event location and the simulator that produces trajectories)
 //! and the analysis tools of the manual's chapter 4, each working on any `&dyn System`
 //! (an imported FMU included): [`fixed_point`], [`linearization`] (with [`autodiff`] for
-//! exact Jacobians), [`stability`], [`lyapunov`].
+//! exact Jacobians), [`stability`], [`lyapunov`], [`limit_cycle`].
 
 mod dop853;
 mod integrators;
@@ -10,6 +10,8 @@ pub mod simulator;
 
 pub mod autodiff;
 pub mod fixed_point;
+mod flow;
+pub mod limit_cycle;
 pub mod linearization;
 pub mod lyapunov;
 pub mod schur;

@@ -1,0 +1,580 @@
+//! Limit cycles: periodic orbits by (multiple) shooting, their period, Floquet multipliers
+//! and orbital stability, for smooth systems and for hybrid ones through the Poincare map
+//! across a guard.
+//!
+//! - [`Section::Flow`] (smooth systems): the unknowns are `K` points `X_k` on the orbit and
+//!   the period `T`; the equations are `phi_{T/K}(X_k) = X_{k+1}` (cyclically) and the phase
+//!   condition `f(X*)^T (X_0 - X*) = 0` (the orbit crosses the hyperplane through the guess
+//!   `X*` normal to the flow there). Newton's method with the segments' sensitivities from the
+//!   variational equations `Phi' = A(x) Phi` (exact `A` when the system has Jacobians,
+//!   central differences otherwise). The monodromy matrix is the product of the segments'
+//!   `Phi`; its eigenvalues are the Floquet multipliers, one of them the trivial `1` (the
+//!   flow direction), which the stability verdict leaves out.
+//! - [`Section::Event`] (hybrid systems): the Poincare map `P` takes the state just after
+//!   zero crossing `i` fires to the state just after it fires next; a fixed point
+//!   `P(x) = x` (over the continuous states, the discrete ones, e.g. the mode, held) is found
+//!   by Newton's method with `DP` by central differences of `P`. `DP` annihilates the flow
+//!   direction (a start moved along the flow reaches the guard at the same state), so its
+//!   eigenvalues are a `0` and the nontrivial multipliers; the cycle is stable when all are
+//!   inside the unit circle.
+//!
+//! The period guess, when not given, comes from a simulation from the guess: the first
+//! return to the section (the hyperplane, or the event).
+
+use super::flow::{self, Flow};
+use super::linearization::{check_vector, DerivativeMethod};
+use super::schur::eigenvalues;
+use super::serialize;
+use crate::error::{Error, Result};
+use crate::framework::System;
+use nalgebra::{Complex, DMatrix, DVector};
+use serde::Serialize;
+
+/// Where the orbit is cut.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Section {
+    /// A hyperplane through the guess, normal to the flow (smooth systems).
+    Flow,
+    /// The firing of zero crossing `i` (a hybrid system's guard: for a
+    /// [`HybridSystem`](crate::hybrid::HybridSystem), transition `i`).
+    Event(usize),
+}
+
+/// Options of [`find_limit_cycle`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LimitCycleOptions {
+    /// The start time (the system should be time invariant).
+    pub t0: f64,
+    /// Where the orbit is cut.
+    pub section: Section,
+    /// The period guess; `None` estimates it by simulation from the guess.
+    pub period_guess: Option<f64>,
+    /// Shooting segments `K` ([`Section::Flow`] only; 1 is single shooting).
+    pub segments: usize,
+    /// Convergence when the max-norm of the closing residual is at most this.
+    pub tolerance: f64,
+    /// Newton iterations allowed.
+    pub max_iterations: usize,
+    /// Integration tolerance (relative and absolute) of the flows.
+    pub integration_tolerance: f64,
+    /// Longest time to wait for a return to the section.
+    pub max_period: f64,
+}
+
+impl Default for LimitCycleOptions {
+    fn default() -> Self {
+        LimitCycleOptions {
+            t0: 0.0,
+            section: Section::Flow,
+            period_guess: None,
+            segments: 1,
+            tolerance: 1e-9,
+            max_iterations: 40,
+            integration_tolerance: 1e-12,
+            max_period: 1e3,
+        }
+    }
+}
+
+/// A periodic orbit. Serializes with keys `"period"`, `"x0"`, `"floquet_multipliers"`
+/// (`[re, im]` pairs), `"stable"`, ...
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LimitCycle {
+    /// The period (for an event section, the time between two firings).
+    pub period: f64,
+    /// A state on the orbit (`[x_d; x_c]`): on the section (just after the event, for an
+    /// event section).
+    pub x0: Vec<f64>,
+    /// Names of the states.
+    pub states: Vec<String>,
+    /// The Floquet multipliers: eigenvalues of the monodromy matrix (flow section) or of the
+    /// Poincare map's Jacobian (event section), by decreasing modulus.
+    #[serde(serialize_with = "serialize::complex_pairs")]
+    pub floquet_multipliers: Vec<Complex<f64>>,
+    /// Index in `floquet_multipliers` of the trivial multiplier (1 for a flow section, 0 for
+    /// an event section), left out of the verdict.
+    pub trivial_multiplier: usize,
+    /// Orbitally asymptotically stable: every nontrivial multiplier has modulus below one.
+    pub stable: bool,
+    /// The largest modulus of a nontrivial multiplier.
+    pub spectral_radius: f64,
+    /// The monodromy matrix, or the Poincare map's Jacobian (over the continuous states).
+    #[serde(serialize_with = "serialize::matrix")]
+    pub monodromy: DMatrix<f64>,
+    /// Where the orbit was cut.
+    pub section: Section,
+    /// The closing residual reached (max-norm).
+    pub residual: f64,
+    /// Newton iterations taken.
+    pub iterations: usize,
+}
+
+/// Finds a periodic orbit of `system` (input held at `u`) near `x_guess` (`[x_d; x_c]`). See
+/// the [module docs](self).
+///
+/// Errors: [`Error::WrongSize`] / [`Error::InvalidArgument`] for bad sizes, a non-finite
+/// guess, a bad event index, zero segments, or a flow section at an equilibrium of the guess
+/// (`f(x*) = 0`); [`Error::Unsupported`] for a system without continuous states;
+/// [`Error::NotConverged`] when the orbit does not close (with the best residual), when the
+/// trajectory does not return to the section within `max_period`, when the event changes
+/// the held discrete states, or when shooting converges to an equilibrium; errors of the
+/// simulations.
+pub fn find_limit_cycle(
+    system: &dyn System,
+    x_guess: &[f64],
+    u: &[f64],
+    opts: &LimitCycleOptions,
+) -> Result<LimitCycle> {
+    check_vector(system, "state guess", x_guess, system.num_states())?;
+    check_vector(system, "input", u, system.num_inputs())?;
+    if system.num_continuous_states() == 0 {
+        return Err(Error::Unsupported {
+            system: system.name().into(),
+            message: "limit cycles need continuous states".into(),
+        });
+    }
+    match opts.section {
+        Section::Flow => shooting(system, x_guess, u, opts),
+        Section::Event(i) => {
+            if i >= system.num_zero_crossings() {
+                return Err(Error::invalid(
+                    system.name(),
+                    format!(
+                        "event {i} does not exist (the system has {} zero crossings)",
+                        system.num_zero_crossings()
+                    ),
+                ));
+            }
+            poincare(system, x_guess, u, i, opts)
+        }
+    }
+}
+
+fn no_return(system: &dyn System, max: f64) -> Error {
+    Error::NotConverged {
+        system: system.name().into(),
+        what: format!(
+            "the trajectory from the guess does not return to the section within {max} s"
+        ),
+        residual: f64::INFINITY,
+        tolerance: 0.0,
+    }
+}
+
+/// Multipliers sorted by decreasing modulus, the trivial one's index, stability and the
+/// largest nontrivial modulus.
+fn verdict(m: &DMatrix<f64>, trivial: f64) -> Result<(Vec<Complex<f64>>, usize, bool, f64)> {
+    let mut mult = eigenvalues(m)?;
+    mult.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
+    let k = (0..mult.len())
+        .min_by(|&i, &j| {
+            (mult[i] - trivial)
+                .norm()
+                .total_cmp(&(mult[j] - trivial).norm())
+        })
+        .unwrap_or(0);
+    let radius = mult
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != k)
+        .map(|(_, z)| z.norm())
+        .fold(0.0, f64::max);
+    Ok((mult, k, radius < 1.0, radius))
+}
+
+fn shooting(
+    system: &dyn System,
+    x_guess: &[f64],
+    u: &[f64],
+    opts: &LimitCycleOptions,
+) -> Result<LimitCycle> {
+    let (n, nc) = (system.num_states(), system.num_continuous_states());
+    let nd = n - nc;
+    let k_seg = opts.segments;
+    if k_seg == 0 {
+        return Err(Error::invalid(
+            system.name(),
+            "limit cycle: zero shooting segments",
+        ));
+    }
+    let t0 = opts.t0;
+    let tol = opts.integration_tolerance;
+    let mut f_anchor = vec![0.0; nc];
+    system.dynamics(t0, x_guess, u, &mut f_anchor)?;
+    let fnorm = f_anchor.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if fnorm.is_nan() || fnorm <= 0.0 {
+        return Err(Error::invalid(
+            system.name(),
+            "limit cycle: the guess is an equilibrium (f = 0), no flow section through it",
+        ));
+    }
+    let anchor = x_guess[nd..].to_vec();
+    let plain = Flow {
+        sys: system,
+        u,
+        variational: false,
+        stop_at: None,
+        method: DerivativeMethod::Auto,
+    };
+    let section = |x: &[f64]| -> f64 {
+        f_anchor
+            .iter()
+            .zip(x[nd..].iter().zip(&anchor))
+            .map(|(f, (a, b))| f * (a - b))
+            .sum::<f64>()
+    };
+    // Period guess and initial points from a simulation.
+    let (period, traj) = match opts.period_guess {
+        Some(p) if p > 0.0 && p.is_finite() => (p, None),
+        Some(p) => {
+            return Err(Error::invalid(
+                system.name(),
+                format!("limit cycle: period guess {p} must be positive"),
+            ))
+        }
+        None => {
+            let tr = flow::record(&plain, t0, opts.max_period, x_guess, tol.max(1e-10))?;
+            let times = tr.sample_times();
+            let mut left = false;
+            let mut found = None;
+            let mut prev = (t0, 0.0);
+            for &t in times.iter().skip(1) {
+                let s = section(&tr.eval(t));
+                if s < 0.0 {
+                    left = true;
+                }
+                if left && prev.1 < 0.0 && s >= 0.0 {
+                    // Bisection on the dense output.
+                    let (mut a, mut b) = (prev.0, t);
+                    for _ in 0..60 {
+                        let m = 0.5 * (a + b);
+                        if section(&tr.eval(m)) < 0.0 {
+                            a = m;
+                        } else {
+                            b = m;
+                        }
+                    }
+                    found = Some(0.5 * (a + b) - t0);
+                    break;
+                }
+                prev = (t, s);
+            }
+            let p = found.ok_or_else(|| no_return(system, opts.max_period))?;
+            (p, Some(tr))
+        }
+    };
+    let mut xs: Vec<Vec<f64>> = (0..k_seg)
+        .map(|k| match &traj {
+            Some(tr) if k > 0 => tr.eval(t0 + period * k as f64 / k_seg as f64)[nd..].to_vec(),
+            _ => anchor.clone(),
+        })
+        .collect();
+    if traj.is_none() && k_seg > 1 {
+        let tr = flow::record(&plain, t0, period, x_guess, tol.max(1e-10))?;
+        for (k, x) in xs.iter_mut().enumerate().skip(1) {
+            *x = tr.eval(t0 + period * k as f64 / k_seg as f64)[nd..].to_vec();
+        }
+    }
+    let var = Flow {
+        variational: true,
+        ..plain
+    };
+    let held = &x_guess[..nd];
+    let full = |xc: &[f64]| -> Vec<f64> { held.iter().chain(xc).copied().collect() };
+    let mut t_per = period;
+    let nz = k_seg * nc + 1;
+    let mut best = f64::INFINITY;
+    let mut iterations = 0;
+    loop {
+        // Segments and residual.
+        let mut res = DVector::zeros(nz);
+        let mut jac = DMatrix::zeros(nz, nz);
+        let mut phis = Vec::with_capacity(k_seg);
+        let h = t_per / k_seg as f64;
+        for k in 0..k_seg {
+            let end = flow::run(&var, t0, h, &full(&xs[k]), tol)?;
+            let next = &xs[(k + 1) % k_seg];
+            let mut fend = vec![0.0; nc];
+            system.dynamics(t0, &end.x, u, &mut fend)?;
+            for i in 0..nc {
+                res[k * nc + i] = end.x[nd + i] - next[i];
+            }
+            let phi = end.phi.expect("variational");
+            jac.view_mut((k * nc, k * nc), (nc, nc)).copy_from(&phi);
+            let kn = (k + 1) % k_seg;
+            for i in 0..nc {
+                jac[(k * nc + i, kn * nc + i)] -= 1.0;
+                jac[(k * nc + i, nz - 1)] = fend[i] / k_seg as f64;
+            }
+            phis.push(phi);
+        }
+        res[nz - 1] = section(&full(&xs[0]));
+        for i in 0..nc {
+            jac[(nz - 1, i)] = f_anchor[i];
+        }
+        let r = res.amax();
+        best = best.min(r);
+        if r <= opts.tolerance {
+            let mut f0 = vec![0.0; nc];
+            system.dynamics(t0, &full(&xs[0]), u, &mut f0)?;
+            let speed = f0.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if speed <= 1e-6 * fnorm {
+                return Err(Error::NotConverged {
+                    system: system.name().into(),
+                    what: format!(
+                        "shooting converged to an equilibrium ({:?}), not to a periodic orbit",
+                        full(&xs[0])
+                    ),
+                    residual: speed,
+                    tolerance: 1e-6 * fnorm,
+                });
+            }
+            let mut m = DMatrix::identity(nc, nc);
+            for phi in &phis {
+                m = phi * m;
+            }
+            let (floquet_multipliers, trivial, stable, spectral_radius) = verdict(&m, 1.0)?;
+            return Ok(LimitCycle {
+                period: t_per,
+                x0: full(&xs[0]),
+                states: system.state_frame().coordinates().to_vec(),
+                floquet_multipliers,
+                trivial_multiplier: trivial,
+                stable,
+                spectral_radius,
+                monodromy: m,
+                section: Section::Flow,
+                residual: r,
+                iterations,
+            });
+        }
+        if iterations >= opts.max_iterations {
+            return Err(not_closing(system, iterations, best, opts.tolerance));
+        }
+        iterations += 1;
+        let step = jac
+            .clone()
+            .lu()
+            .solve(&(-&res))
+            .ok_or_else(|| not_closing(system, iterations, best, opts.tolerance))?;
+        // Damped: never change the period by more than half.
+        let mut alpha = 1.0;
+        while (alpha * step[nz - 1]).abs() > 0.5 * t_per {
+            alpha *= 0.5;
+        }
+        for (k, x) in xs.iter_mut().enumerate() {
+            for i in 0..nc {
+                x[i] += alpha * step[k * nc + i];
+            }
+        }
+        t_per += alpha * step[nz - 1];
+    }
+}
+
+fn not_closing(system: &dyn System, iterations: usize, best: f64, tol: f64) -> Error {
+    Error::NotConverged {
+        system: system.name().into(),
+        what: format!("the orbit does not close after {iterations} Newton iterations"),
+        residual: best,
+        tolerance: tol,
+    }
+}
+
+fn poincare(
+    system: &dyn System,
+    x_guess: &[f64],
+    u: &[f64],
+    event: usize,
+    opts: &LimitCycleOptions,
+) -> Result<LimitCycle> {
+    let (n, nc) = (system.num_states(), system.num_continuous_states());
+    let nd = n - nc;
+    let fl = Flow {
+        sys: system,
+        u,
+        variational: false,
+        stop_at: Some(event),
+        method: DerivativeMethod::Auto,
+    };
+    let tol = opts.integration_tolerance;
+    let max = opts
+        .period_guess
+        .map_or(opts.max_period, |p| (4.0 * p).min(opts.max_period));
+    let held = x_guess[..nd].to_vec();
+    let map = |xc: &[f64]| -> Result<(Vec<f64>, f64)> {
+        let x: Vec<f64> = held.iter().chain(xc).copied().collect();
+        let end = flow::run(&fl, opts.t0, max, &x, tol)?;
+        if !end.stopped {
+            return Err(no_return(system, max));
+        }
+        if end.x[..nd] != held[..] {
+            return Err(Error::NotConverged {
+                system: system.name().into(),
+                what: format!(
+                    "the event changes the held discrete states {:?} to {:?}: no cycle of the \
+                     return map through this mode",
+                    held,
+                    &end.x[..nd]
+                ),
+                residual: f64::INFINITY,
+                tolerance: 0.0,
+            });
+        }
+        Ok((end.x[nd..].to_vec(), end.t - opts.t0))
+    };
+    let jacobian = |xc: &[f64]| -> Result<DMatrix<f64>> {
+        let mut j = DMatrix::zeros(nc, nc);
+        let mut x = xc.to_vec();
+        for c in 0..nc {
+            let h = 1e-6 * xc[c].abs().max(1.0);
+            x[c] = xc[c] + h;
+            let (p, _) = map(&x)?;
+            x[c] = xc[c] - h;
+            let (m, _) = map(&x)?;
+            x[c] = xc[c];
+            for r in 0..nc {
+                j[(r, c)] = (p[r] - m[r]) / (2.0 * h);
+            }
+        }
+        Ok(j)
+    };
+    let mut xc = x_guess[nd..].to_vec();
+    let mut best = f64::INFINITY;
+    let mut iterations = 0;
+    loop {
+        let (p, period) = map(&xc)?;
+        let res = DVector::from_iterator(nc, p.iter().zip(&xc).map(|(a, b)| a - b));
+        let r = res.amax();
+        best = best.min(r);
+        if r <= opts.tolerance {
+            let dp = jacobian(&xc)?;
+            let (floquet_multipliers, trivial, stable, spectral_radius) = verdict(&dp, 0.0)?;
+            return Ok(LimitCycle {
+                period,
+                x0: held.iter().chain(&xc).copied().collect(),
+                states: system.state_frame().coordinates().to_vec(),
+                floquet_multipliers,
+                trivial_multiplier: trivial,
+                stable,
+                spectral_radius,
+                monodromy: dp,
+                section: Section::Event(event),
+                residual: r,
+                iterations,
+            });
+        }
+        if iterations >= opts.max_iterations {
+            return Err(not_closing(system, iterations, best, opts.tolerance));
+        }
+        iterations += 1;
+        let dp = jacobian(&xc)?;
+        let step = (dp - DMatrix::identity(nc, nc))
+            .lu()
+            .solve(&(-&res))
+            .ok_or_else(|| not_closing(system, iterations, best, opts.tolerance))?;
+        for (x, d) in xc.iter_mut().zip(step.iter()) {
+            *x += d;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Hopf normal form r' = r (1 - r^2), theta' = 1 in Cartesian coordinates: the unit
+    /// circle, period 2 pi, nontrivial multiplier exp(-4 pi) (the radial rate -2 over 2 pi).
+    struct Hopf;
+    impl System for Hopf {
+        fn name(&self) -> &str {
+            "hopf"
+        }
+        fn num_continuous_states(&self) -> usize {
+            2
+        }
+        fn num_inputs(&self) -> usize {
+            0
+        }
+        fn num_outputs(&self) -> usize {
+            0
+        }
+        fn time_invariant(&self) -> bool {
+            true
+        }
+        fn dynamics(&self, _: f64, x: &[f64], _: &[f64], xd: &mut [f64]) -> Result<()> {
+            let r2 = x[0] * x[0] + x[1] * x[1];
+            xd[0] = x[0] * (1.0 - r2) - x[1];
+            xd[1] = x[1] * (1.0 - r2) + x[0];
+            Ok(())
+        }
+        fn output(&self, _: f64, _: &[f64], _: &[f64], _: &mut [f64]) -> Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn hopf_cycle_by_single_and_multiple_shooting() {
+        for segments in [1, 3] {
+            let opts = LimitCycleOptions {
+                segments,
+                ..Default::default()
+            };
+            let lc = find_limit_cycle(&Hopf, &[1.3, 0.2], &[], &opts).unwrap();
+            assert!(
+                (lc.period - 2.0 * std::f64::consts::PI).abs() < 1e-8,
+                "{lc:?}"
+            );
+            let r = lc.x0[0].hypot(lc.x0[1]);
+            assert!((r - 1.0).abs() < 1e-8);
+            assert!((lc.floquet_multipliers[lc.trivial_multiplier] - 1.0).norm() < 1e-7);
+            let other = lc.floquet_multipliers[1 - lc.trivial_multiplier].norm();
+            let want = (-4.0 * std::f64::consts::PI).exp();
+            assert!((other - want).abs() < 1e-7, "{other} vs {want}");
+            assert!(lc.stable);
+        }
+    }
+
+    #[test]
+    fn errors() {
+        assert!(matches!(
+            find_limit_cycle(&Hopf, &[0.0, 0.0], &[], &Default::default()),
+            Err(Error::InvalidArgument { .. })
+        ));
+        let opts = LimitCycleOptions {
+            section: Section::Event(0),
+            ..Default::default()
+        };
+        assert!(find_limit_cycle(&Hopf, &[1.0, 0.0], &[], &opts).is_err());
+        // A damped linear oscillator has no cycle: Newton cannot close the orbit.
+        struct Damped;
+        impl System for Damped {
+            fn name(&self) -> &str {
+                "damped"
+            }
+            fn num_continuous_states(&self) -> usize {
+                2
+            }
+            fn num_inputs(&self) -> usize {
+                0
+            }
+            fn num_outputs(&self) -> usize {
+                0
+            }
+            fn dynamics(&self, _: f64, x: &[f64], _: &[f64], xd: &mut [f64]) -> Result<()> {
+                xd[0] = x[1];
+                xd[1] = -x[0] - 0.2 * x[1];
+                Ok(())
+            }
+            fn output(&self, _: f64, _: &[f64], _: &[f64], _: &mut [f64]) -> Result<()> {
+                Ok(())
+            }
+        }
+        let opts = LimitCycleOptions {
+            max_iterations: 8,
+            ..Default::default()
+        };
+        let err = find_limit_cycle(&Damped, &[1.0, 0.0], &[], &opts).unwrap_err();
+        assert!(matches!(err, Error::NotConverged { .. }), "{err}");
+    }
+}

@@ -1,0 +1,106 @@
+//! The analysis tools on the examples, printing each result as JSON (the shape the `drake`
+//! command line prints):
+//!
+//! ```text
+//! cargo run --release -p drake-examples --bin analysis -- fixed-point   # the cubic's equilibria
+//! cargo run --release -p drake-examples --bin analysis -- linearize     # the URDF acrobot, upright
+//! cargo run --release -p drake-examples --bin analysis -- stability     # reversed Van der Pol origin
+//! cargo run --release -p drake-examples --bin analysis -- limit-cycle   # Van der Pol and the rimless wheel
+//! cargo run --release -p drake-examples --bin analysis -- roa           # the cubic and reversed Van der Pol
+//! ```
+//!
+//! With no argument, runs them all.
+
+use drake_core::analysis::fixed_point::{find_fixed_point, FixedPointOptions};
+use drake_core::analysis::limit_cycle::{find_limit_cycle, LimitCycleOptions, Section};
+use drake_core::analysis::linearization::{linearize, LinearizeOptions};
+use drake_core::analysis::stability::stability;
+use drake_core::multibody::RigidBodyPlant;
+use drake_examples::{RimlessWheel, SimpleCt, VanDerPol};
+use std::error::Error;
+
+fn print(title: &str, value: &impl serde::Serialize) -> Result<(), Box<dyn Error>> {
+    println!("# {title}\n{}", serde_json::to_string_pretty(value)?);
+    Ok(())
+}
+
+fn fixed_point() -> Result<(), Box<dyn Error>> {
+    for guess in [-0.8, 0.2, 1.4] {
+        let fp = find_fixed_point(&SimpleCt, &[guess], &[], &FixedPointOptions::default())?;
+        print(
+            &format!("cubic xdot = -x + x^3, fixed point from {guess}"),
+            &fp,
+        )?;
+    }
+    Ok(())
+}
+
+fn linearize_acrobot() -> Result<(), Box<dyn Error>> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/Acrobot.urdf");
+    let plant = RigidBodyPlant::from_urdf_file(path)?;
+    let opts = LinearizeOptions {
+        equilibrium_tolerance: Some(1e-9),
+        ..Default::default()
+    };
+    let lin = linearize(
+        &plant,
+        &[std::f64::consts::PI, 0.0, 0.0, 0.0],
+        &[0.0],
+        &opts,
+    )?;
+    print("URDF acrobot linearized upright", &lin)
+}
+
+fn stability_vdp() -> Result<(), Box<dyn Error>> {
+    let s = stability(
+        &VanDerPol::reversed(1.0).system(),
+        &[0.0, 0.0],
+        &[],
+        &LinearizeOptions::default(),
+    )?;
+    print("reversed Van der Pol (mu = 1) at the origin", &s)
+}
+
+fn limit_cycles() -> Result<(), Box<dyn Error>> {
+    let lc = find_limit_cycle(
+        &VanDerPol::new(1.0).system(),
+        &[2.0, 0.0],
+        &[],
+        &LimitCycleOptions::default(),
+    )?;
+    print("Van der Pol (mu = 1) limit cycle", &lc)?;
+    let wheel = RimlessWheel::default();
+    let opts = LimitCycleOptions {
+        section: Section::Event(0),
+        ..Default::default()
+    };
+    let guess = wheel.post_collision_state(1.0);
+    let lc = find_limit_cycle(wheel.hybrid(), &guess, &[], &opts)?;
+    print(
+        &format!(
+            "rimless wheel rolling cycle (closed form: speed {:.10}, multiplier {:.10})",
+            wheel.rolling_speed(),
+            wheel.rolling_multiplier()
+        ),
+        &lc,
+    )
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let arg = std::env::args().nth(1);
+    let all = arg.is_none();
+    let is = |name: &str| all || arg.as_deref() == Some(name);
+    if is("fixed-point") {
+        fixed_point()?;
+    }
+    if is("linearize") {
+        linearize_acrobot()?;
+    }
+    if is("stability") {
+        stability_vdp()?;
+    }
+    if is("limit-cycle") {
+        limit_cycles()?;
+    }
+    Ok(())
+}
