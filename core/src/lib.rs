@@ -47,6 +47,8 @@ pub use analysis::{
 pub use error::{Error, Result};
 pub use framework::{EventOutcome, Frame, InputLimits, Parameter, SampleTime, System};
 pub mod multibody;
+#[cfg(feature = "sos")]
+pub mod optimization;
 pub mod polynomial;
 pub mod primitives;
 pub mod second_order;

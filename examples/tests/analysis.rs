@@ -386,3 +386,84 @@ fn rimless_wheel_cycle_is_confirmed_by_simulation() {
         }
     }
 }
+
+/// The cubic `xdot = -x + x^3` (the manual's SimpleCT, not a polynomial system: through its
+/// Taylor approximation) has the region of attraction `|x| < 1`; the verified one is it to
+/// 1e-3 and no larger.
+#[test]
+fn cubic_region_of_attraction_is_the_unit_interval() {
+    use drake_core::analysis::roa::{region_of_attraction, RoaOptions};
+    let roa = region_of_attraction(
+        &drake_examples::SimpleCt,
+        &[0.0],
+        &[],
+        &RoaOptions::default(),
+    )
+    .unwrap();
+    assert!(roa.from_taylor);
+    let p = roa.p.as_ref().unwrap()[(0, 0)];
+    let radius = (roa.level / p).sqrt();
+    assert!(
+        radius <= 1.0 + 1e-9 && radius > 1.0 - 1e-3,
+        "radius {radius}"
+    );
+    assert!(roa.contains(&[0.999]) && !roa.contains(&[1.0]));
+}
+
+/// The Van der Pol oscillator in reverse time: the verified region's states converge to the
+/// origin in simulation, and the level is close to (and not above) the largest level of `V`
+/// on which `Vdot < 0`, found by sampling rays.
+#[test]
+fn van_der_pol_region_of_attraction_is_confirmed_by_simulation() {
+    use drake_core::analysis::roa::{region_of_attraction, RoaOptions};
+    use drake_core::{simulate, Recording, SimulationOptions};
+    use drake_examples::VanDerPol;
+    let sys = VanDerPol::reversed(1.0).system();
+    let roa = region_of_attraction(&sys, &[0.0, 0.0], &[], &RoaOptions::default()).unwrap();
+    assert!(roa.from_taylor && !roa.global);
+    let p = roa.p.clone().unwrap();
+    let v = |x: &[f64]| roa.value(x);
+    let vdot = |x: &[f64]| {
+        let mut f = [0.0; 2];
+        drake_core::System::dynamics(&sys, 0.0, x, &[], &mut f).unwrap();
+        2.0 * (p[(0, 0)] * x[0] * f[0]
+            + p[(0, 1)] * (x[0] * f[1] + x[1] * f[0])
+            + p[(1, 1)] * x[1] * f[1])
+    };
+    // rho* = min V over the first point of each ray where Vdot >= 0.
+    let mut rho_star = f64::INFINITY;
+    for k in 0..2000 {
+        let th = std::f64::consts::TAU * k as f64 / 2000.0;
+        let d = [th.cos(), th.sin()];
+        let mut r = 1e-3;
+        while vdot(&[r * d[0], r * d[1]]) < 0.0 && r < 10.0 {
+            r += 1e-3;
+        }
+        rho_star = rho_star.min(v(&[r * d[0], r * d[1]]));
+    }
+    assert!(
+        roa.level <= rho_star * (1.0 + 1e-3),
+        "{} > {rho_star}",
+        roa.level
+    );
+    assert!(roa.level >= 0.9 * rho_star, "{} << {rho_star}", roa.level);
+    // Sampled initial states inside the region converge.
+    let opts = SimulationOptions {
+        recording: Recording::Off,
+        ..SimulationOptions::with_tolerance(1e-8)
+    };
+    let mut inside = 0;
+    for i in -12..=12 {
+        for j in -12..=12 {
+            let x = [i as f64 * 0.2, j as f64 * 0.2];
+            if !roa.contains(&x) {
+                continue;
+            }
+            inside += 1;
+            let sim = simulate(&sys, (0.0, 25.0), Some(&x), &opts).unwrap();
+            let end = sim.final_state[0].hypot(sim.final_state[1]);
+            assert!(end < 1e-3, "from {x:?}: |x(25)| = {end}");
+        }
+    }
+    assert!(inside > 50, "only {inside} samples inside");
+}

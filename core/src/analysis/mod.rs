@@ -1,7 +1,8 @@
 //! Simulation (the integrators, event location and the simulator that produces trajectories)
 //! and the analysis tools of the manual's chapter 4, each working on any `&dyn System`
 //! (an imported FMU included): [`fixed_point`], [`linearization`] (with [`autodiff`] for
-//! exact Jacobians), [`stability`], [`lyapunov`], [`limit_cycle`].
+//! exact Jacobians), [`stability`], [`lyapunov`], [`limit_cycle`], `roa` (regions of attraction by
+//! sum-of-squares programming; feature `sos`).
 
 mod dop853;
 mod integrators;
@@ -14,6 +15,8 @@ mod flow;
 pub mod limit_cycle;
 pub mod linearization;
 pub mod lyapunov;
+#[cfg(feature = "sos")]
+pub mod roa;
 pub mod schur;
 mod serialize;
 pub mod stability;

@@ -14,6 +14,7 @@
 use drake_core::analysis::fixed_point::{find_fixed_point, FixedPointOptions};
 use drake_core::analysis::limit_cycle::{find_limit_cycle, LimitCycleOptions, Section};
 use drake_core::analysis::linearization::{linearize, LinearizeOptions};
+use drake_core::analysis::roa::{region_of_attraction, RoaOptions};
 use drake_core::analysis::stability::stability;
 use drake_core::multibody::RigidBodyPlant;
 use drake_examples::{RimlessWheel, SimpleCt, VanDerPol};
@@ -86,6 +87,24 @@ fn limit_cycles() -> Result<(), Box<dyn Error>> {
     )
 }
 
+fn regions_of_attraction() -> Result<(), Box<dyn Error>> {
+    let roa = region_of_attraction(&SimpleCt, &[0.0], &[], &RoaOptions::default())?;
+    print(
+        "cubic xdot = -x + x^3: region of attraction of 0 (true: |x| < 1)",
+        &roa,
+    )?;
+    let roa = region_of_attraction(
+        &VanDerPol::reversed(1.0).system(),
+        &[0.0, 0.0],
+        &[],
+        &RoaOptions::default(),
+    )?;
+    print(
+        "reversed Van der Pol (mu = 1): region of attraction of 0",
+        &roa,
+    )
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
     let arg = std::env::args().nth(1);
     let all = arg.is_none();
@@ -101,6 +120,9 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     if is("limit-cycle") {
         limit_cycles()?;
+    }
+    if is("roa") {
+        regions_of_attraction()?;
     }
     Ok(())
 }
