@@ -467,3 +467,48 @@ fn van_der_pol_region_of_attraction_is_confirmed_by_simulation() {
     }
     assert!(inside > 50, "only {inside} samples inside");
 }
+
+/// A funnel around a Van der Pol (mu = 1) trajectory: states started on (just inside) the
+/// funnel's boundary at t0 stay inside it at every sample time, and the plot is written.
+#[test]
+fn van_der_pol_funnel_holds_in_simulation() {
+    use drake_core::analysis::funnel::{funnel, FunnelOptions};
+    use drake_core::{simulate, SimulationOptions};
+    use drake_examples::VanDerPol;
+    let sys = VanDerPol::new(1.0).system();
+    let opts = SimulationOptions::with_tolerance(1e-10);
+    let nominal = simulate(&sys, (0.0, 2.0), Some(&[2.0, 0.0]), &opts)
+        .unwrap()
+        .state;
+    let fopts = FunnelOptions {
+        final_level: 0.05,
+        intervals: 20,
+        ..Default::default()
+    };
+    let f = funnel(&sys, &nominal, None, &fopts).unwrap();
+    assert!(f.levels.iter().all(|&r| r > 0.0));
+    let s0 = f.s[0].clone();
+    let eig = s0.clone().symmetric_eigen();
+    let inv_sqrt = &eig.eigenvectors
+        * DMatrix::from_diagonal(&eig.eigenvalues.map(|l| 1.0 / l.sqrt()))
+        * eig.eigenvectors.transpose();
+    for j in 0..16 {
+        let th = std::f64::consts::TAU * j as f64 / 16.0;
+        let e = nalgebra::DVector::from_column_slice(&[th.cos(), th.sin()]);
+        let d = &inv_sqrt * e * (0.999 * f.levels[0]).sqrt();
+        let x0 = [f.nominal[0][0] + d[0], f.nominal[0][1] + d[1]];
+        assert!((f.value(0, &x0) - 0.999 * f.levels[0]).abs() < 1e-9);
+        let sim = simulate(&sys, (0.0, 2.0), Some(&x0), &opts).unwrap();
+        for (k, &t) in f.times.iter().enumerate() {
+            let v = f.value(k, &sim.state.eval(t));
+            assert!(
+                v <= f.levels[k] * (1.0 + 1e-6),
+                "direction {j}, t = {t}: V = {v} > {}",
+                f.levels[k]
+            );
+        }
+    }
+    let path = std::env::temp_dir().join("drake_vdp_funnel.png");
+    f.plot(&path, 0).unwrap();
+    assert!(std::fs::metadata(&path).unwrap().len() > 1000);
+}

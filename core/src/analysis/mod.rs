@@ -2,7 +2,8 @@
 //! and the analysis tools of the manual's chapter 4, each working on any `&dyn System`
 //! (an imported FMU included): [`fixed_point`], [`linearization`] (with [`autodiff`] for
 //! exact Jacobians), [`stability`], [`lyapunov`], [`limit_cycle`], `roa` (regions of attraction by
-//! sum-of-squares programming; feature `sos`).
+//! sum-of-squares programming; feature `sos`), `funnel` (finite-time invariant regions
+//! around trajectories; feature `sos`).
 
 mod dop853;
 mod integrators;
@@ -12,6 +13,8 @@ pub mod simulator;
 pub mod autodiff;
 pub mod fixed_point;
 mod flow;
+#[cfg(feature = "sos")]
+pub mod funnel;
 pub mod limit_cycle;
 pub mod linearization;
 pub mod lyapunov;

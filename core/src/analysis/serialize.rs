@@ -25,6 +25,22 @@ pub(crate) fn option_matrix<S: Serializer>(
     }
 }
 
+/// A list of matrices, each a list of rows.
+#[cfg_attr(not(feature = "sos"), allow(dead_code))]
+pub(crate) fn matrices<S: Serializer>(ms: &[DMatrix<f64>], s: S) -> Result<S::Ok, S::Error> {
+    struct Rows<'a>(&'a DMatrix<f64>);
+    impl serde::Serialize for Rows<'_> {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            matrix(self.0, s)
+        }
+    }
+    let mut seq = s.serialize_seq(Some(ms.len()))?;
+    for m in ms {
+        seq.serialize_element(&Rows(m))?;
+    }
+    seq.end()
+}
+
 /// Complex numbers as `[re, im]` pairs.
 pub(crate) fn complex_pairs<S: Serializer>(v: &[Complex<f64>], s: S) -> Result<S::Ok, S::Error> {
     let mut seq = s.serialize_seq(Some(v.len()))?;

@@ -7,11 +7,13 @@
 //! cargo run --release -p drake-examples --bin analysis -- stability     # reversed Van der Pol origin
 //! cargo run --release -p drake-examples --bin analysis -- limit-cycle   # Van der Pol and the rimless wheel
 //! cargo run --release -p drake-examples --bin analysis -- roa           # the cubic and reversed Van der Pol
+//! cargo run --release -p drake-examples --bin analysis -- funnel [PLOT] # around a Van der Pol trajectory
 //! ```
 //!
 //! With no argument, runs them all.
 
 use drake_core::analysis::fixed_point::{find_fixed_point, FixedPointOptions};
+use drake_core::analysis::funnel::{funnel, FunnelOptions};
 use drake_core::analysis::limit_cycle::{find_limit_cycle, LimitCycleOptions, Section};
 use drake_core::analysis::linearization::{linearize, LinearizeOptions};
 use drake_core::analysis::roa::{region_of_attraction, RoaOptions};
@@ -105,6 +107,28 @@ fn regions_of_attraction() -> Result<(), Box<dyn Error>> {
     )
 }
 
+fn funnel_vdp(plot: Option<&str>) -> Result<(), Box<dyn Error>> {
+    let sys = VanDerPol::new(1.0).system();
+    let opts = drake_core::SimulationOptions::with_tolerance(1e-10);
+    let nominal = drake_core::simulate(&sys, (0.0, 2.0), Some(&[2.0, 0.0]), &opts)
+        .map_err(|e| e.error)?
+        .state;
+    let fopts = FunnelOptions {
+        final_level: 0.05,
+        ..Default::default()
+    };
+    let f = funnel(&sys, &nominal, None, &fopts)?;
+    print(
+        "Van der Pol (mu = 1) funnel on [0, 2] from (2, 0), rho(2) = 0.05",
+        &f,
+    )?;
+    if let Some(path) = plot {
+        f.plot(path, 0)?;
+        println!("# tube of x written to {path}");
+    }
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
     let arg = std::env::args().nth(1);
     let all = arg.is_none();
@@ -123,6 +147,9 @@ fn main() -> Result<(), Box<dyn Error>> {
     }
     if is("roa") {
         regions_of_attraction()?;
+    }
+    if is("funnel") {
+        funnel_vdp(std::env::args().nth(2).as_deref())?;
     }
     Ok(())
 }
