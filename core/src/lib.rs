@@ -35,6 +35,7 @@
 
 pub mod analysis;
 pub mod combinations;
+pub mod controllers;
 pub mod error;
 pub mod framework;
 pub mod hybrid;
