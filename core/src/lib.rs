@@ -37,6 +37,7 @@ pub mod analysis;
 pub mod combinations;
 pub mod controllers;
 pub mod error;
+pub mod estimators;
 pub mod framework;
 pub mod hybrid;
 pub mod stochastic;

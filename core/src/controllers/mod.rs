@@ -16,4 +16,4 @@ pub use riccati::{care, care_with, dare, dare_with, RiccatiOptions, RiccatiSolut
 pub use state_feedback::StateFeedback;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
