@@ -40,6 +40,7 @@ pub mod error;
 pub mod estimators;
 pub mod framework;
 pub mod hybrid;
+pub mod identification;
 pub mod stochastic;
 
 pub use analysis::{

@@ -70,6 +70,17 @@ impl System for Pendulum {
         y.copy_from_slice(x);
         Ok(())
     }
+    fn parameters(&self) -> Vec<crate::Parameter> {
+        ["m", "l", "b", "g"]
+            .iter()
+            .zip([self.m, self.l, self.b, self.g])
+            .map(|(n, v)| crate::Parameter::fixed(*n, v, ""))
+            .collect()
+    }
+    fn set_parameter(&mut self, index: usize, value: f64) -> crate::Result<()> {
+        *[&mut self.m, &mut self.l, &mut self.b, &mut self.g][index] = value;
+        Ok(())
+    }
 }
 
 #[test]
