@@ -36,9 +36,12 @@
 
 pub mod analysis;
 pub mod combinations;
+pub mod controllers;
 pub mod error;
+pub mod estimators;
 pub mod framework;
 pub mod hybrid;
+pub mod identification;
 pub mod linalg;
 pub mod stochastic;
 
