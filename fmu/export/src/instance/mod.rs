@@ -7,11 +7,11 @@
 //! [`Simulator::advance_to`]; Model Exchange runs one [`Simulator::event_pass`] per
 //! `fmi2NewDiscreteStates` while the master integrates.
 //!
-//! - [`values`]: get and set by value reference;
-//! - [`model_exchange`]: time, continuous states, derivatives, indicators, event mode;
-//! - [`co_simulation`]: `fmi2DoStep`;
-//! - [`derivatives`]: directional derivatives;
-//! - [`saved`]: FMU states.
+//! - `values.rs`: get and set by value reference;
+//! - `model_exchange.rs`: time, continuous states, derivatives, indicators, event mode;
+//! - `co_simulation.rs`: `fmi2DoStep`;
+//! - `derivatives.rs`: directional derivatives;
+//! - `saved.rs`: FMU states.
 //!
 //! Everything here is safe Rust; the C pointers are handled in [`abi`](super::abi).
 
