@@ -23,13 +23,8 @@ const LAYERS: &[&[&str]] = &[
     &["polynomial"],
     &["combinations", "optimization"],
     &["analysis"],
-    &[
-        "controllers",
-        "estimators",
-        "identification",
-        "planning",
-        "visualization",
-    ],
+    &["controllers"],
+    &["estimators", "identification", "planning", "visualization"],
 ];
 
 fn layer_of(module: &str) -> Option<usize> {
