@@ -9,7 +9,7 @@ set -euo pipefail
 # them fast at run time.
 have_lib() { [ "$(cc -print-file-name="$1")" != "$1" ]; }
 if ! have_lib libblas.so || ! have_lib liblapack.so; then
-    echo "[test] installing Debian's libblas-dev liblapack-dev libopenblas0 (BLAS/LAPACK for clarabel)"
+    echo "[deps] installing Debian's libblas-dev liblapack-dev libopenblas0 (BLAS/LAPACK for clarabel)"
     sudo=""
     if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
     export DEBIAN_FRONTEND=noninteractive

@@ -501,7 +501,7 @@ impl<S: System> Simulator<S> {
         super::events::check_state(&self.sys, t0, "initial state", &self.x)?;
         self.t = t0;
         self.events.reset(t0);
-        self.ws = Workspace::new(self.opts.integrator, self.nc, n);
+        self.ws.forget();
         self.ws.need_dense = self.rec.on() || self.nz > 0;
         self.stats = Stats::default();
         self.initialized = false;

@@ -128,6 +128,15 @@ impl Workspace {
         self.f1_valid = false;
     }
 
+    /// Forgets the step-size memory and the cached derivatives, as a new workspace has none
+    /// (the buffers are kept).
+    pub fn forget(&mut self) {
+        self.h = 0.0;
+        self.facold = 1e-4;
+        self.last_rejected = false;
+        self.invalidate();
+    }
+
     /// The state or input changed: the cached derivative is stale.
     pub fn invalidate(&mut self) {
         self.f0_valid = false;

@@ -175,7 +175,8 @@ impl<S: System + 'static> Instance<S> {
         self.stopped
     }
 
-    /// The absolute tolerance within which `t` counts as the stop time.
+    /// The stop time, when one is defined and `t` lies past it (beyond the relative
+    /// [`TIME_TOLERANCE`] within which a time counts as the stop time).
     fn past_stop_time(&self, t: f64) -> Option<f64> {
         let stop = self.stop_time?;
         (t > stop + TIME_TOLERANCE * stop.abs().max(1.0)).then_some(stop)
