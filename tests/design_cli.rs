@@ -398,6 +398,48 @@ fn design_errors_name_the_flag() {
         "c.zip",
     ]);
     assert!(!ok && err.contains("must end in .fmu"), "{err}");
+    let at = format!("theta={PI}");
+    let lqr = |extra: &[&str]| {
+        let mut a = vec!["lqr", p, "--at", &at, "--q", "10,1", "--r", "1"];
+        a.extend_from_slice(extra);
+        drake(&a)
+    };
+    let (ok, _, err) = lqr(&["--input-limits", "-2,2"]);
+    assert!(
+        !ok && err.contains("--input-limits shapes the exported controller"),
+        "{err}"
+    );
+    let (ok, _, err) = lqr(&["--input-limits", "2,-2", "--export", "c.fmu"]);
+    assert!(
+        !ok && err.contains("--input-limits 2,-2: expected LO,HI with LO <= HI"),
+        "{err}"
+    );
+    let trajopt = |bounds: &str| {
+        drake(&[
+            "trajopt",
+            p,
+            "--to",
+            &at,
+            "--duration",
+            "3",
+            "--output",
+            "plan.csv",
+            "--state-bounds",
+            bounds,
+        ])
+    };
+    let (ok, _, err) = trajopt("x=-1:1");
+    assert!(
+        !ok && err.contains("--state-bounds x=-1:1: no state 'x' (states: theta, omega)"),
+        "{err}"
+    );
+    let (ok, _, err) = trajopt("theta=1:-1");
+    assert!(
+        !ok && err.contains("--state-bounds theta=1:-1: LO > HI"),
+        "{err}"
+    );
+    let (ok, _, err) = trajopt("theta=a:1");
+    assert!(!ok && err.contains("expected NAME=LO:HI"), "{err}");
 }
 
 /// `drake identify` on noise-free data of a known discrete system (written by numpy): the

@@ -60,6 +60,7 @@ const MODELS: &[&str] = &[
     "ThreeLinkArm",
     "PendulumURDF",
     "Oscillator",
+    "AcrobotSwingUp",
 ];
 
 fn root() -> PathBuf {

@@ -17,11 +17,12 @@
 
 use std::f64::consts::PI;
 
-use drake_core::combinations::{cascade, feedback};
+use drake_core::combinations::{cascade, feedback, Diagram, DiagramBuilder};
 use drake_core::controllers::{lqr_at, Lqr, LqrOptions};
 use drake_core::hybrid::{Guard, HybridSystem, Jump};
 use drake_core::multibody::RigidBodyPlant;
-use drake_core::primitives::WithInputLimits;
+use drake_core::primitives::lti::LinearSystem;
+use drake_core::primitives::{Saturated, WithInputLimits};
 use drake_core::{simulate, Error, Frame, Result, Simulation, SimulationOptions, System};
 use nalgebra::{DMatrix, DVector};
 
@@ -266,22 +267,63 @@ pub fn spong_controller(
 /// The elbow's torque limit of the swing-up (N m), as in Drake's acrobot example.
 pub const ACROBOT_TORQUE_LIMIT: f64 = 20.0;
 
-/// The acrobot (examples/urdf/Acrobot.urdf) with its elbow torque saturated at
-/// [`ACROBOT_TORQUE_LIMIT`] swung up from `x0` by [`spong_controller`] (Drake's gains, LQR
-/// `Q = diag(10, 10, 1, 1)`, `R = 1`, switch at cost-to-go `1e3`) for `duration` s. State:
-/// `[actuator saturation mode, controller mode, shoulder, elbow, shoulder_dot, elbow_dot]`.
-pub fn acrobot_swing_up(x0: &[f64], duration: f64) -> Result<Simulation> {
-    let plant = RigidBodyPlant::from_urdf_str(include_str!("../urdf/Acrobot.urdf"))?;
+/// The acrobot of examples/urdf/Acrobot.urdf.
+pub fn acrobot_plant() -> Result<RigidBodyPlant> {
+    RigidBodyPlant::from_urdf_str(include_str!("../urdf/Acrobot.urdf"))
+}
+
+/// The upright LQR of the swing-up's balance mode: `Q = diag(10, 10, 1, 1)`, `R = 1` (as in
+/// Drake's acrobot example).
+pub fn acrobot_upright_lqr(plant: &RigidBodyPlant) -> Result<Lqr> {
     let q = DMatrix::from_diagonal(&DVector::from_vec(vec![10.0, 10.0, 1.0, 1.0]));
     let r = DMatrix::from_element(1, 1, 1.0);
-    let up = lqr_at(
-        &plant,
+    lqr_at(
+        plant,
         &ACROBOT_UPRIGHT,
         None,
         &q,
         &r,
         &LqrOptions::default(),
+    )
+}
+
+/// The swing-up controller of the acrobot as one system, for export as an FMU (the runtime's
+/// `AcrobotSwingUp` example): [`spong_controller`] (Drake's gains, [`acrobot_upright_lqr`],
+/// switch at cost-to-go `1e3`) followed by the elbow's torque limit
+/// ([`ACROBOT_TORQUE_LIMIT`], saturation with located switches). Input: the acrobot's state
+/// under its output names (`shoulder`, `elbow`, `shoulder_dot`, `elbow_dot`); output: its
+/// input (`elbow_torque`), so `drake compose feedback Acrobot.fmu AcrobotSwingUp.fmu`
+/// pairs them by name.
+pub fn acrobot_swing_up_controller() -> Result<Diagram> {
+    let plant = acrobot_plant()?;
+    let up = acrobot_upright_lqr(&plant)?;
+    let c = spong_controller(&plant, &up, SpongGains::default(), 1e3)?;
+    let u = plant.input_frame();
+    let limit = Saturated::new(
+        LinearSystem::gain("torque_limit", DMatrix::identity(1, 1))?.with_frames(
+            u.clone(),
+            Frame::empty(),
+            u,
+        )?,
+        vec![-ACROBOT_TORQUE_LIMIT],
+        vec![ACROBOT_TORQUE_LIMIT],
     )?;
+    let mut d = DiagramBuilder::new("AcrobotSwingUp");
+    let ic = d.add("spong", c)?;
+    let il = d.add("torque_limit", limit)?;
+    d.connect(ic, il)?;
+    d.expose_input(ic)?;
+    d.expose_output(il)?;
+    d.build()
+}
+
+/// The acrobot (examples/urdf/Acrobot.urdf) with its elbow torque saturated at
+/// [`ACROBOT_TORQUE_LIMIT`] swung up from `x0` by [`spong_controller`] (Drake's gains, LQR
+/// `Q = diag(10, 10, 1, 1)`, `R = 1`, switch at cost-to-go `1e3`) for `duration` s. State:
+/// `[actuator saturation mode, controller mode, shoulder, elbow, shoulder_dot, elbow_dot]`.
+pub fn acrobot_swing_up(x0: &[f64], duration: f64) -> Result<Simulation> {
+    let plant = acrobot_plant()?;
+    let up = acrobot_upright_lqr(&plant)?;
     let c = spong_controller(&plant, &up, SpongGains::default(), 1e3)?;
     let limited =
         plant.with_input_limits(vec![-ACROBOT_TORQUE_LIMIT], vec![ACROBOT_TORQUE_LIMIT])?;

@@ -86,21 +86,7 @@ pub fn animate_to_file<S: System + ?Sized, V: Draw + ?Sized>(
             format!("stop time {stop_time}: need a finite time >= 0"),
         ));
     }
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    let mut sink: Box<dyn FrameSink> = match ext.as_str() {
-        "gif" => Box::new(GifWriter::create(path)?),
-        "svg" => Box::new(SvgAnimationWriter::new(path)),
-        other => {
-            return Err(Error::Io {
-                path: path.display().to_string(),
-                message: format!("unknown movie format '.{other}' (use .gif or .svg)"),
-            })
-        }
-    };
+    let mut sink = movie_sink(path)?;
     let mut sim_opts = opts.simulation.clone();
     if sim_opts.recording == Recording::Off {
         sim_opts.recording = Recording::Steps;
@@ -115,14 +101,70 @@ pub fn animate_to_file<S: System + ?Sized, V: Draw + ?Sized>(
         show_time: opts.show_time,
     };
     let summary = playback(visualizer, &sim.output, &popts, sink.as_mut())?;
+    sink_summary(path, summary, sim.final_time)
+}
+
+/// The movie writer for `path`: an animated GIF for `.gif`, an animated SVG for `.svg` (the
+/// extension decides, case-insensitively; others are an error naming the file).
+fn movie_sink(path: &Path) -> Result<Box<dyn FrameSink>> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    Ok(match ext.as_str() {
+        "gif" => Box::new(GifWriter::create(path)?),
+        "svg" => Box::new(SvgAnimationWriter::new(path)),
+        other => {
+            return Err(Error::Io {
+                path: path.display().to_string(),
+                message: format!("unknown movie format '.{other}' (use .gif or .svg)"),
+            })
+        }
+    })
+}
+
+fn sink_summary(
+    path: &Path,
+    summary: super::playback::PlaybackSummary,
+    until: f64,
+) -> Result<AnimationSummary> {
     Ok(AnimationSummary {
         path: path.to_path_buf(),
         frames: summary.frames,
         width: summary.size.0,
         height: summary.size.1,
-        simulated_until: sim.final_time,
+        simulated_until: until,
         view: summary.view,
     })
+}
+
+/// Plays a recorded `trajectory` (in `visualizer`'s input frame, e.g. a plant's state read
+/// from a simulation's CSV) over its span into a movie at `path` (`.gif` or `.svg`, as
+/// [`animate_to_file`]); `opts.simulation` is unused. The summary's `simulated_until` is the
+/// trajectory's end.
+///
+/// Errors: an empty trajectory or one in another frame, a bad extension, a write failure
+/// naming the file.
+pub fn play_to_file<V: Draw + ?Sized>(
+    visualizer: &V,
+    trajectory: &crate::trajectory::Trajectory,
+    path: impl AsRef<Path>,
+    opts: &AnimationOptions,
+) -> Result<AnimationSummary> {
+    let path = path.as_ref();
+    let mut sink = movie_sink(path)?;
+    let popts = PlaybackOptions {
+        fps: opts.fps,
+        rate: opts.rate,
+        size: opts.size,
+        span: None,
+        view: opts.view,
+        show_time: opts.show_time,
+    };
+    let summary = playback(visualizer, trajectory, &popts, sink.as_mut())?;
+    let until = trajectory.span().map_or(0.0, |s| s.1);
+    sink_summary(path, summary, until)
 }
 
 /// Animates the URDF model at `urdf` (see [`RigidBodyPlant::from_urdf_file`]) passively

@@ -44,7 +44,9 @@ mod rigid_body;
 mod scene;
 mod svg;
 
-pub use animate::{animate_to_file, animate_urdf, AnimationOptions, AnimationSummary};
+pub use animate::{
+    animate_to_file, animate_urdf, play_to_file, AnimationOptions, AnimationSummary,
+};
 pub use ball::BouncingBallDrawing;
 pub use gif_writer::{decode_gif, decode_gif_info, GifInfo, GifWriter};
 pub use playback::{frame_times, playback, FrameData, FrameSink, PlaybackOptions, PlaybackSummary};

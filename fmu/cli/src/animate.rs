@@ -4,7 +4,14 @@
 //! drake animate Acrobot --stop-time 10 -o acrobot.gif      # a URDF of examples/urdf
 //! drake animate --urdf my_robot.urdf --plane yz -o robot.svg
 //! drake animate BouncingBall --stop-time 5 -o ball.gif     # via the examples' animate tool
+//! drake animate Acrobot --trajectory loop.csv -o loop.gif  # a recorded run (e.g. of an SSP)
 //! ```
+//!
+//! With `--trajectory` a URDF plant is not simulated: the CSV (fmpy's layout, as `drake
+//! simulate` and fmpy write it) is played back. Each state coordinate of the plant
+//! (`shoulder`, `elbow_dot`, ...) is read from the column of that name, or else from the one
+//! column ending in `.<name>` (a component's output in an SSP's result, e.g.
+//! `Acrobot.shoulder`; `--component Acrobot` chooses among several).
 //!
 //! URDF plants (any `examples/urdf/<NAME>.urdf` of the workspace, or `--urdf PATH`) are
 //! animated here with [`drake_core::visualization::animate_urdf`]. Other names (the
@@ -18,7 +25,68 @@ use std::process::Command;
 use anyhow::{bail, Context};
 use clap::Args;
 
-use drake_core::visualization::{animate_urdf, AnimationOptions, Plane};
+use drake_core::identification::CsvTable;
+use drake_core::multibody::RigidBodyPlant;
+use drake_core::visualization::{animate_urdf, play_to_file, AnimationOptions, Plane, Visualizer};
+use drake_core::{System, Trajectory};
+
+/// The recorded state of `plant` in `table` (see the module docs): one column per state
+/// coordinate, as a trajectory in the plant's output frame (piecewise linear; a repeated time,
+/// an event row, is a jump).
+fn recorded_state(
+    plant: &RigidBodyPlant,
+    table: &CsvTable,
+    component: Option<&str>,
+    file: &std::path::Path,
+) -> anyhow::Result<Trajectory> {
+    let frame = plant.output_frame();
+    let mut idx = Vec::with_capacity(frame.dim());
+    for c in frame.coordinates() {
+        let found: Vec<usize> = match component {
+            Some(comp) => {
+                let want = format!("{comp}.{c}");
+                table
+                    .names
+                    .iter()
+                    .position(|n| *n == want)
+                    .into_iter()
+                    .collect()
+            }
+            None => match table.names.iter().position(|n| n == c) {
+                Some(i) => vec![i],
+                None => (0..table.names.len())
+                    .filter(|&i| table.names[i].ends_with(&format!(".{c}")))
+                    .collect(),
+            },
+        };
+        match found[..] {
+            [i] => idx.push(i),
+            [] => bail!(
+                "{}: no column for the state '{c}' of {}{} (columns: {})",
+                file.display(),
+                plant.name(),
+                component.map_or(String::new(), |k| format!(" in component {k}")),
+                table.names.join(", ")
+            ),
+            _ => bail!(
+                "{}: several columns end in '.{c}' ({}): choose one with --component",
+                file.display(),
+                found
+                    .iter()
+                    .map(|&i| table.names[i].as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
+    }
+    let rows: Vec<Vec<f64>> = table
+        .values
+        .iter()
+        .map(|r| idx.iter().map(|&j| r[j]).collect())
+        .collect();
+    Trajectory::from_samples(frame, &table.time, &rows, false)
+        .with_context(|| format!("the recorded state in {}", file.display()))
+}
 
 /// Arguments of `drake animate`.
 #[derive(Args, Debug)]
@@ -30,9 +98,15 @@ pub struct AnimateArgs {
     /// Animate this URDF file instead of a named example.
     #[arg(long, value_name = "PATH")]
     pub urdf: Option<PathBuf>,
-    /// Simulated time span [0, T] in seconds.
-    #[arg(long, value_name = "T", default_value_t = 10.0)]
-    pub stop_time: f64,
+    /// Simulated time span [0, T] in seconds (default 10; with --trajectory, the CSV's span).
+    #[arg(long, value_name = "T")]
+    pub stop_time: Option<f64>,
+    /// Play this recorded run (a CSV in fmpy's layout) instead of simulating (URDF plants).
+    #[arg(long, value_name = "FILE.csv")]
+    pub trajectory: Option<PathBuf>,
+    /// With --trajectory: read the columns `<COMPONENT>.<state>` (an SSP component's name).
+    #[arg(long, value_name = "NAME")]
+    pub component: Option<String>,
     /// The movie file: .gif or .svg (default `<name>.gif`).
     #[arg(short = 'o', long, value_name = "PATH")]
     pub output: Option<PathBuf>,
@@ -99,6 +173,10 @@ pub fn run(args: &AnimateArgs) -> anyhow::Result<()> {
         (None, None) => bail!("name an example (e.g. Acrobot) or give --urdf PATH"),
     };
     let start = std::time::Instant::now();
+    let stop_time = args.stop_time.unwrap_or(10.0);
+    if urdf.is_none() && (args.trajectory.is_some() || args.component.is_some()) {
+        bail!("--trajectory plays a URDF plant's recorded state (an examples/urdf name or --urdf)");
+    }
     if let Some(urdf) = urdf {
         let stem = urdf
             .file_stem()
@@ -115,14 +193,32 @@ pub fn run(args: &AnimateArgs) -> anyhow::Result<()> {
             rate: args.rate,
             ..Default::default()
         };
-        let s = animate_urdf(&urdf, plane, x0.as_deref(), args.stop_time, &out, &opts)
-            .with_context(|| format!("animating {}", urdf.display()))?;
+        let s = match &args.trajectory {
+            Some(csv) => {
+                if args.x0.is_some() || args.stop_time.is_some() {
+                    bail!("--trajectory plays a recorded run: --x0 and --stop-time do not apply");
+                }
+                let plant = RigidBodyPlant::from_urdf_file(&urdf)
+                    .with_context(|| format!("reading {}", urdf.display()))?;
+                let table = CsvTable::read(csv)?;
+                let tr = recorded_state(&plant, &table, args.component.as_deref(), csv)?;
+                play_to_file(&Visualizer::rigid_body(&plant, plane), &tr, &out, &opts)
+                    .with_context(|| format!("playing {} on {}", csv.display(), urdf.display()))?
+            }
+            None => animate_urdf(&urdf, plane, x0.as_deref(), stop_time, &out, &opts)
+                .with_context(|| format!("animating {}", urdf.display()))?,
+        };
         println!(
-            "{}: {} frames, {} x {} px, simulated to t = {} ({:.2} s)",
+            "{}: {} frames, {} x {} px, {} to t = {} ({:.2} s)",
             s.path.display(),
             s.frames,
             s.width,
             s.height,
+            if args.trajectory.is_some() {
+                "played"
+            } else {
+                "simulated"
+            },
             s.simulated_until,
             start.elapsed().as_secs_f64()
         );
@@ -139,7 +235,7 @@ pub fn run(args: &AnimateArgs) -> anyhow::Result<()> {
         .arg(&manifest)
         .args(["-p", "drake-examples", "--bin", "animate", "--"])
         .arg(name)
-        .args(["--stop-time", &args.stop_time.to_string()])
+        .args(["--stop-time", &stop_time.to_string()])
         .args(["--fps", &args.fps.to_string()])
         .args(["--size", &format!("{}x{}", size.0, size.1)])
         .args(["--plane", &args.plane]);
@@ -173,7 +269,9 @@ mod tests {
         let args = AnimateArgs {
             name: Some("Acrobot".into()),
             urdf: None,
-            stop_time: 1.0,
+            stop_time: Some(1.0),
+            trajectory: None,
+            component: None,
             output: Some(out.clone()),
             fps: 10.0,
             size: "80x60".into(),

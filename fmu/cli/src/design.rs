@@ -19,6 +19,9 @@
 //!   state_feedback kind: `K(t)`, `x0(t)`, `u0(t)` written as the core's trajectories exactly
 //!   (the FMU evaluates the law bit for bit as core's `StateFeedback`), holding the final
 //!   law after the plan's end.
+//! - With `drake lqr --input-limits LO,HI` the LQR controller is the state_feedback kind too
+//!   (`K`, `x0`, `u0` one constant piece each, the output clamped, the switches located as
+//!   zero crossings; sampled with `--discrete h`).
 
 use std::path::{Path, PathBuf};
 
@@ -67,6 +70,14 @@ pub struct LqrArgs {
     /// Write the controller as an FMU (FMI 2.0, the prebuilt runtime: no compiler).
     #[arg(long, value_name = "FILE.fmu")]
     pub export: Option<PathBuf>,
+    /// Clamp the exported controller's outputs to `lo,hi` (every input of the plant), e.g.
+    /// an actuator's torque limit; the switches are located as zero crossings.
+    #[arg(
+        long = "input-limits",
+        value_name = "LO,HI",
+        allow_hyphen_values = true
+    )]
+    pub input_limits: Option<String>,
 }
 
 /// Arguments of `drake kalman`.
@@ -144,6 +155,14 @@ pub struct TrajoptArgs {
         allow_hyphen_values = true
     )]
     pub input_limits: Option<String>,
+    /// Bounds NAME=LO:HI on a state at every knot (repeatable; `inf` for none on a side),
+    /// e.g. a cart's track.
+    #[arg(
+        long = "state-bounds",
+        value_name = "NAME=LO:HI",
+        allow_hyphen_values = true
+    )]
+    pub state_bounds: Vec<String>,
     /// The input at the final knot NAME=VALUE, imposed (the others: the model's start
     /// values); e.g. the input that holds the final state, so that the controller held after
     /// the plan's end keeps it. Default: free.
@@ -206,6 +225,46 @@ fn weight(flag: &str, value: &str, n: usize) -> anyhow::Result<DMatrix<f64>> {
             .collect()
     };
     Ok(DMatrix::from_fn(n, n, |i, j| rows[i][j]))
+}
+
+/// `--state-bounds NAME=LO:HI ...` over the designed `states` (unbounded where not named).
+fn state_bounds(given: &[String], states: &[String]) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
+    let n = states.len();
+    let (mut lo, mut hi) = (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]);
+    for g in given {
+        let bad = || format!("--state-bounds {g}: expected NAME=LO:HI (numbers, or inf)");
+        let (name, range) = g.split_once('=').with_context(bad)?;
+        let (a, b) = range.split_once(':').with_context(bad)?;
+        let num = |v: &str| v.trim().parse::<f64>().ok().filter(|x| !x.is_nan());
+        let (a, b) = (num(a).with_context(bad)?, num(b).with_context(bad)?);
+        if a > b {
+            bail!("--state-bounds {g}: LO > HI");
+        }
+        let i = states
+            .iter()
+            .position(|s| s == name.trim())
+            .with_context(|| {
+                format!(
+                    "--state-bounds {g}: no state '{}' (states: {})",
+                    name.trim(),
+                    states.join(", ")
+                )
+            })?;
+        (lo[i], hi[i]) = (a, b);
+    }
+    Ok((lo, hi))
+}
+
+/// `--input-limits LO,HI` as limits on each of `m` inputs.
+fn input_limits(text: &str, m: usize) -> anyhow::Result<InputLimits> {
+    let v = numbers(text).with_context(|| format!("--input-limits {text}"))?;
+    if v.len() != 2 || v[0] > v[1] {
+        bail!("--input-limits {text}: expected LO,HI with LO <= HI");
+    }
+    Ok(InputLimits {
+        min: vec![v[0]; m],
+        max: vec![v[1]; m],
+    })
 }
 
 fn numbers(s: &str) -> anyhow::Result<Vec<f64>> {
@@ -354,9 +413,63 @@ fn controller_model(d: &Lqr, target: &Target, states: &[String]) -> LinearModel 
     model
 }
 
+/// The LQR controller with output limits (see the module docs) as the runtime's
+/// state_feedback kind: `K`, `x0`, `u0` each one constant piece, sampled with the design's
+/// period.
+fn limited_controller_model(
+    d: &Lqr,
+    target: &Target,
+    states: &[String],
+    limits: InputLimits,
+    name: String,
+) -> StateFeedbackModel {
+    let constant = |v: &[f64], frame: &str| {
+        let mut t = drake_core::Trajectory::new(drake_core::Frame::indexed(frame, frame, v.len()));
+        t.push_constant(0.0, 1.0, v);
+        TrajectoryModel::from_trajectory(&t)
+    };
+    StateFeedbackModel {
+        description: Some(format!(
+            "LQR controller u = u0 - K (x - x0) of {}, clamped to [{:?}, {:?}]{} (a constant law: \
+             one constant piece, held)",
+            target.label,
+            limits.min,
+            limits.max,
+            d.period
+                .map_or(String::new(), |h| format!(", sampled every {h} s"))
+        )),
+        name: Some(name),
+        inputs: if target.outputs.len() == states.len() {
+            target.outputs.clone()
+        } else {
+            states.to_vec()
+        },
+        outputs: target.inputs.clone(),
+        k: constant(d.k.as_slice(), "K"),
+        x0: constant(&d.x0, "x0"),
+        u0: constant(&d.u0, "u0"),
+        input_limits: Some(LimitsModel {
+            min: limits.min,
+            max: limits.max,
+        }),
+        sample_time: d.period,
+    }
+}
+
 /// `drake lqr`.
 pub fn lqr_cmd(args: &LqrArgs) -> anyhow::Result<()> {
+    let limits = match (&args.input_limits, &args.export) {
+        (Some(_), None) => {
+            bail!("--input-limits shapes the exported controller: give --export FILE.fmu")
+        }
+        (Some(l), Some(path)) => {
+            export_stem(path)?;
+            Some(l)
+        }
+        (None, _) => None,
+    };
     let (target, x, u) = point(&args.model, &args.at)?;
+    let limits = limits.map(|l| input_limits(l, u.len())).transpose()?;
     let cont = continuous_part(&target, &x);
     let des = designed(&target, &cont, &x);
     let q = weight("--q", &args.q, des.x.len())?;
@@ -368,8 +481,13 @@ pub fn lqr_cmd(args: &LqrArgs) -> anyhow::Result<()> {
     };
     let d = lqr_at(des.system, &des.x, Some(&u), &q, &r, &opts)
         .with_context(|| format!("LQR design for {}", target.label))?;
-    if let Some(path) = &args.export {
-        export_linear(controller_model(&d, &target, &des.states), path)?;
+    match (&args.export, limits.clone()) {
+        (Some(path), Some(l)) => {
+            let m = limited_controller_model(&d, &target, &des.states, l, export_stem(path)?);
+            export_model(Model::StateFeedback(m), path)?;
+        }
+        (Some(path), None) => export_linear(controller_model(&d, &target, &des.states), path)?,
+        (None, _) => {}
     }
     print(&json!({
         "K": rows(&d.k),
@@ -382,6 +500,7 @@ pub fn lqr_cmd(args: &LqrArgs) -> anyhow::Result<()> {
         "states": des.states,
         "inputs": target.inputs,
         "export": args.export,
+        "input_limits": limits.map(|l| json!({"min": l.min, "max": l.max})),
     }))
 }
 
@@ -542,17 +661,13 @@ pub fn trajopt_cmd(args: &TrajoptArgs) -> anyhow::Result<()> {
         m,
     );
     if let Some(l) = &args.input_limits {
-        let v = numbers(l).with_context(|| format!("--input-limits {l}"))?;
-        if v.len() != 2 || v[0] > v[1] {
-            bail!("--input-limits {l}: expected LO,HI with LO <= HI");
-        }
-        prob.input_limits = Some(InputLimits {
-            min: vec![v[0]; m],
-            max: vec![v[1]; m],
-        });
+        prob.input_limits = Some(input_limits(l, m)?);
     }
     if let Some(r) = &args.r {
         prob.r = weight("--r", r, m)?;
+    }
+    if !args.state_bounds.is_empty() {
+        prob.state_bounds = Some(state_bounds(&args.state_bounds, &des.states)?);
     }
     if !args.final_input.is_empty() {
         prob.u_to = Some(target.input_vector(
@@ -674,6 +789,7 @@ fn export_tvlqr(
             min: l.min,
             max: l.max,
         }),
+        sample_time: None,
     };
     export_model(Model::StateFeedback(model), path)?;
     Ok(json!({

@@ -236,7 +236,9 @@ pub struct LimitsModel {
 /// unless `input_limits` clamp the output (then through core's `Saturated`: one mode per
 /// output as a discrete state, the switches located as zero crossings). Outside the span of
 /// the trajectories their end values are held (so after the plan's end the controller is the
-/// constant law at its final `K`, `x0`, `u0`).
+/// constant law at its final `K`, `x0`, `u0`; a constant law, e.g. `drake lqr --input-limits`,
+/// is one constant piece). With `sample_time` the law is sampled with that period (offset 0)
+/// and held in between (a discrete LQR), as core's `StateFeedback::sampled`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StateFeedbackModel {
@@ -260,6 +262,9 @@ pub struct StateFeedbackModel {
     /// Output limits, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub input_limits: Option<LimitsModel>,
+    /// The sample period (s) of a sampled law; absent: continuous.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_time: Option<f64>,
 }
 
 /// An SSP composition as one FMU: the bundled master runs the components over communication

@@ -133,6 +133,17 @@ pub fn build(m: &StateFeedbackModel, name: &str, at: &At) -> Result<Box<dyn Syst
             .with_input_limits(l.min.clone(), l.max.clone())
             .map_err(|e| at.error("input_limits", e.to_string()))?;
     }
+    if let Some(h) = m.sample_time {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(at.error(
+                "sample_time",
+                format!("sample_time = {h}: need a finite period > 0 (s)"),
+            ));
+        }
+        c = c
+            .sampled(h)
+            .map_err(|e| at.error("sample_time", e.to_string()))?;
+    }
     Ok(Box::new(c))
 }
 
@@ -144,11 +155,8 @@ mod tests {
     use drake_core::primitives::lti::LinearSystem;
     use nalgebra::DMatrix;
 
-    /// A TVLQR of a double integrator along a cubic nominal, written as a model file (JSON
-    /// text), read back and built: the same outputs, bit for bit, as the controller in
-    /// process, inside the span, at its breaks and after its end; with limits too.
-    #[test]
-    fn the_built_controller_is_the_one_in_process_bit_for_bit() {
+    /// The double integrator `x'' = u` with its state as output (`x[0]`, `x[1]`).
+    fn double_integrator() -> LinearSystem {
         let plant = LinearSystem::new(
             "dint",
             DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]),
@@ -158,7 +166,15 @@ mod tests {
         )
         .unwrap();
         let (fu, fx) = (plant.input_frame(), plant.state_frame());
-        let plant = plant.with_frames(fu, fx.clone(), fx).unwrap();
+        plant.with_frames(fu, fx.clone(), fx).unwrap()
+    }
+
+    /// A TVLQR of a double integrator along a cubic nominal, written as a model file (JSON
+    /// text), read back and built: the same outputs, bit for bit, as the controller in
+    /// process, inside the span, at its breaks and after its end; with limits too.
+    #[test]
+    fn the_built_controller_is_the_one_in_process_bit_for_bit() {
+        let plant = double_integrator();
         let times: Vec<f64> = (0..=20).map(|k| k as f64 * 0.1).collect();
         let xs: Vec<Vec<f64>> = times
             .iter()
@@ -228,6 +244,70 @@ mod tests {
         let ours = ours.with_input_limits(vec![-1.0], vec![2.0]).unwrap();
         check(&ours, limited.as_ref(), &[0.3, -0.2]);
         assert_eq!(limited.num_zero_crossings(), ours.num_zero_crossings());
+    }
+
+    /// A constant law (one constant piece per trajectory, as `drake lqr --input-limits`
+    /// writes it) with limits and a sample time: the same closed loop as core's constant,
+    /// limited, sampled `StateFeedback` (to rounding: the law's sum runs in another order); a
+    /// bad period is refused naming `sample_time`.
+    #[test]
+    fn a_constant_sampled_limited_law_is_cores() {
+        use drake_core::combinations::feedback;
+        use drake_core::{simulate, SimulationOptions};
+        let plant = double_integrator();
+        let k = DMatrix::from_row_slice(1, 2, &[2.0, 1.5]);
+        let (x0, u0) = ([0.5, 0.0], [0.25]);
+        let ours = StateFeedback::new("c", k.clone(), &x0, &u0)
+            .unwrap()
+            .for_plant(&plant)
+            .unwrap()
+            .with_input_limits(vec![-0.4], vec![0.4])
+            .unwrap()
+            .sampled(0.05)
+            .unwrap();
+        let constant = |v: &[f64], name: &str, n: usize| {
+            let mut t = Trajectory::new(Frame::indexed(name, name, n));
+            t.push_constant(0.0, 1.0, v);
+            TrajectoryModel::from_trajectory(&t)
+        };
+        let mut m = StateFeedbackModel {
+            inputs: plant.output_frame().coordinates().to_vec(),
+            outputs: plant.input_frame().coordinates().to_vec(),
+            k: constant(k.as_slice(), "K", 2),
+            x0: constant(&x0, "x0", 2),
+            u0: constant(&u0, "u0", 1),
+            input_limits: Some(LimitsModel {
+                min: vec![-0.4],
+                max: vec![0.4],
+            }),
+            sample_time: Some(0.05),
+            ..Default::default()
+        };
+        let at = At::new("c.json", None);
+        let built = build(&m, "c", &at).unwrap();
+        assert_eq!(built.num_discrete_states(), ours.num_discrete_states());
+        let run = |c: Box<dyn System>| {
+            let sys = feedback(plant.clone(), c).unwrap();
+            let mut x = vec![0.0; sys.num_states()];
+            sys.initial_state(0.0, &[], &mut x);
+            let n = x.len();
+            x[n - 2..].copy_from_slice(&[-1.0, 0.3]);
+            simulate(
+                &sys,
+                (0.0, 4.0),
+                Some(&x),
+                &SimulationOptions::with_tolerance(1e-10),
+            )
+            .unwrap()
+            .final_state
+        };
+        let (a, b) = (run(Box::new(ours)), run(built));
+        for (p, q) in a.iter().zip(&b) {
+            assert!((p - q).abs() <= 1e-12 * p.abs().max(1.0), "{a:?} vs {b:?}");
+        }
+        m.sample_time = Some(0.0);
+        let e = build(&m, "c", &at).err().expect("a zero period is refused");
+        assert!(e.to_string().contains("sample_time"), "{e}");
     }
 
     #[test]
