@@ -358,6 +358,34 @@ fn every_command_on_the_c_cubic() {
     assert!(is_png(&png));
 }
 
+/// The SDP solver's BLAS/LAPACK load on the first SDP (core/lazy-blas): when the library
+/// cannot be opened (`DRAKE_LAPACK_LIBRARY` naming a missing file), `drake roa` on the
+/// reversed C Van der Pol (whose SOS program has a PSD block of size 3) fails with a message
+/// naming the library, exit status 1, not an abort; `drake --version` never loads them.
+#[test]
+fn a_missing_blas_library_is_an_error_not_a_crash() {
+    let f = fmu("VanDerPol");
+    let out = std::process::Command::new(support::drake_bin())
+        .args(["roa", path(&f), "--at", "x=0,v=0", "--param", "s=-1"])
+        .env("DRAKE_LAPACK_LIBRARY", "/nonexistent/liblapack.so.3")
+        .env("RUST_BACKTRACE", "0")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("BLAS/LAPACK for the SDP solver not found")
+            && err.contains("/nonexistent/liblapack.so.3"),
+        "{err}"
+    );
+    let out = std::process::Command::new(support::drake_bin())
+        .arg("--version")
+        .env("DRAKE_LAPACK_LIBRARY", "/nonexistent/liblapack.so.3")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+}
+
 /// The C Van der Pol (no directional derivatives: Ridders' differences): the limit cycle's
 /// period against scipy and its nontrivial Floquet multiplier against the exponential of the
 /// divergence integral over one period; in reverse time, the stability of the origin against

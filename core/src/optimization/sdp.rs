@@ -197,6 +197,17 @@ impl Sdp {
             .max_iter(200)
             .build()
             .map_err(|e| Error::invalid("sdp", format!("solver settings: {e:?}")))?;
+        // clarabel's PSD cones call BLAS/LAPACK, which load on first use (core/lazy-blas):
+        // a missing library is an error here, not an abort inside the solver.
+        if cones
+            .iter()
+            .any(|c| matches!(c, SupportedConeT::PSDTriangleConeT(_)))
+        {
+            netlib_src::load().map_err(|message| Error::Unsupported {
+                system: "sdp".into(),
+                message,
+            })?;
+        }
         let mut solver = DefaultSolver::new(&p, &c, &a, &b, &cones, settings)
             .map_err(|e| Error::invalid("sdp", format!("clarabel refused the problem: {e:?}")))?;
         solver.solve();
