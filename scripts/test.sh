@@ -8,20 +8,24 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
+start=$SECONDS
+# Each step's line says how long the run has taken so far.
+step() { printf '[test] %s (at %dm%02ds)\n' "$1" $(((SECONDS - start) / 60)) $(((SECONDS - start) % 60)); }
+
 scripts/system-deps.sh
 scripts/python-env.sh
 export DRAKE_PYTHON="$PWD/target/pyenv/bin/python"
 
-echo "[test] cargo fmt --check"
+step "cargo fmt --check"
 cargo fmt --all -- --check
-echo "[test] cargo clippy"
+step "cargo clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
-echo "[test] building the tests (release; the first build takes a few minutes)"
+step "building the tests (release; the first build takes a few minutes)"
 cargo test --workspace --release --no-run
-echo "[test] cargo test (the cross-tool tests print their steps with: cargo test -- --nocapture)"
+step "cargo test (the cross-tool tests print their steps with: cargo test -- --nocapture)"
 cargo test --workspace --release
-echo "[test] the Python package: pip install ./python into a fresh venv, pytest"
+step "the Python package: pip install ./python into a fresh venv, pytest"
 scripts/python-package.sh
-echo "[test] cargo doc"
+step "cargo doc"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
-echo "[test] all passed"
+step "all passed"
