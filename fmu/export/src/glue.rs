@@ -453,9 +453,16 @@ pub unsafe fn get_state<S: drake_core::System>(
     if state.is_null() {
         return Err(Failure::usage("FMUState is NULL"));
     }
-    let bytes = inst.save()?;
-    // SAFETY: checked non-NULL; contract above.
-    unsafe { store(state, bytes) };
+    // SAFETY: checked non-NULL; contract above. One of our states is overwritten in place
+    // (its buffer reused), else a new one is made.
+    unsafe {
+        match saved(*state) {
+            Some(existing) => {
+                inst.save_into(&mut existing.bytes)?;
+            }
+            None => store(state, inst.save()?),
+        }
+    }
     Ok(Status::Ok)
 }
 
@@ -473,8 +480,7 @@ pub unsafe fn set_state<S: drake_core::System>(
             "FMUState is NULL or not a state of this FMU",
         ));
     };
-    let bytes = s.bytes.clone();
-    inst.restore(&bytes)
+    inst.restore(&s.bytes)
 }
 
 /// `FreeFMUstate`: frees `*state` and sets it to NULL (NULL is a no-op).

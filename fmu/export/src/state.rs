@@ -30,7 +30,13 @@ pub struct Writer {
 impl Writer {
     /// A header for model `guid`.
     pub fn new(guid: &str, co_simulation: bool) -> Self {
-        let mut buf = Vec::with_capacity(256);
+        Self::reusing(Vec::with_capacity(256), guid, co_simulation)
+    }
+
+    /// A header for model `guid`, written into `buf` (cleared first; its allocation is kept,
+    /// so saving a state over an earlier one of the same size allocates nothing).
+    pub fn reusing(mut buf: Vec<u8>, guid: &str, co_simulation: bool) -> Self {
+        buf.clear();
         buf.extend_from_slice(MAGIC);
         buf.extend_from_slice(&VERSION.to_le_bytes());
         buf.extend_from_slice(&(co_simulation as u32).to_le_bytes());
@@ -42,24 +48,30 @@ impl Writer {
         Writer { buf }
     }
     /// A u32.
+    #[inline]
     pub fn u32(&mut self, v: u32) {
         self.buf.extend_from_slice(&v.to_le_bytes());
     }
     /// An i64.
+    #[inline]
     pub fn i64(&mut self, v: i64) {
         self.buf.extend_from_slice(&v.to_le_bytes());
     }
     /// An f64 (bit pattern kept).
+    #[inline]
     pub fn f64(&mut self, v: f64) {
         self.buf.extend_from_slice(&v.to_bits().to_le_bytes());
     }
     /// Several f64s.
+    #[inline]
     pub fn f64s(&mut self, v: &[f64]) {
+        self.buf.reserve(8 * v.len());
         for &x in v {
             self.f64(x);
         }
     }
     /// Sizes, checked on reading.
+    #[inline]
     pub fn counts(&mut self, c: &[usize]) {
         for &n in c {
             self.u32(n as u32);

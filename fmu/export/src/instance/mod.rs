@@ -134,6 +134,8 @@ pub struct Instance<S: System + 'static> {
     z: Vec<f64>,
     /// Co-Simulation: the state before the current step, restored when it fails.
     good: SimulatorState,
+    /// Scratch: the simulator's state as `save` writes it.
+    scratch: SimulatorState,
     /// The model asked to stop (terminateSimulation; FMI 2.0 CS: fmi2Terminated).
     stopped: bool,
     /// FMI 3.0 Co-Simulation in Event Mode: a step paused at an event instant whose passes
@@ -184,6 +186,7 @@ impl<S: System + 'static> Instance<S> {
             options,
             resources: None,
             good: sim.snapshot(),
+            scratch: sim.snapshot(),
             sim,
             u: vec![0.0; layout.nu],
             params,

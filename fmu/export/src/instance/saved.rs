@@ -35,8 +35,18 @@ impl<S: System + 'static> Instance<S> {
 
     /// The instance's complete state.
     pub fn save(&mut self) -> Outcome<Vec<u8>> {
+        let mut bytes = Vec::new();
+        self.save_into(&mut bytes)?;
+        Ok(bytes)
+    }
+
+    /// The instance's complete state written over `bytes` (its allocation reused: a master
+    /// that saves before every step, to retry a discarded one, allocates nothing after the
+    /// first save). On an error `bytes` is unchanged.
+    pub fn save_into(&mut self, bytes: &mut Vec<u8>) -> Outcome {
         self.check_saveable()?;
-        let mut w = Writer::new(self.token(), self.interface == Interface::CoSimulation);
+        let buf = std::mem::take(bytes);
+        let mut w = Writer::reusing(buf, self.token(), self.interface == Interface::CoSimulation);
         w.u32(self.phase.bit() as u32);
         w.counts(&self.counts());
         w.f64(self.start_time);
@@ -48,7 +58,8 @@ impl<S: System + 'static> Instance<S> {
         w.f64s(&self.previous);
         w.f64s(&self.u);
         w.f64s(&self.params);
-        let s = self.sim.snapshot();
+        self.sim.snapshot_into(&mut self.scratch);
+        let s = &self.scratch;
         w.f64(s.t);
         w.f64s(&s.x);
         w.f64s(&s.u);
@@ -70,7 +81,8 @@ impl<S: System + 'static> Instance<S> {
         for &k in &e.next_k {
             w.i64(k);
         }
-        Ok(w.finish())
+        *bytes = w.finish();
+        Ok(Status::Ok)
     }
 
     /// Restores a state written by [`save`](Self::save): every field is read and checked
