@@ -24,7 +24,7 @@ use super::fsm3::Call3;
 use super::glue::{self, array, array_mut, opt_str, out, panic_message, NewInstance, Resources};
 use super::instance::{
     CoSimulationFlags, EventUpdate, Failure, Interface, IntermediateUpdate, Logger, Outcome,
-    Status, StepProgress,
+    Status, StepOutcome, StepProgress,
 };
 use super::layout::Layout;
 use super::layout3::{Form3, Layout3, Type3};
@@ -1247,9 +1247,9 @@ pub unsafe fn get_output_derivatives<E: Exported>(
     unsafe { with::<E>(c, Call3::GetOutputDerivatives, |_| Ok(Status::Ok)) }
 }
 
-/// `fmi3DoStep`: runs the step; with an intermediate-update callback, calls it after each
-/// integrator step (the instance in Intermediate Update Mode, no reference to it alive) and
-/// returns early when the importer asks. The output arguments report how the step ended.
+/// `fmi3DoStep`: runs the step ([`Instance::do_step3`]: without a pause, the same step as
+/// `fmi2DoStep`); with an intermediate-update callback, calls it after each integrator step
+/// ([`intermediate_updates`]). The output arguments report how the step ended.
 ///
 /// # Safety
 /// Standard pointer contract; the importer does not free the instance inside the callback.
@@ -1264,101 +1264,149 @@ pub unsafe fn do_step<E: Exported>(
     early_return: *mut fmi3Boolean,
     last_successful_time: *mut fmi3Float64,
 ) -> fmi3Status {
-    let mut progress = None;
+    let outputs = StepOutputs {
+        event_handling_needed,
+        terminate_simulation,
+        early_return,
+        last_successful_time,
+    };
+    let mut paused = None;
     // SAFETY: forwarded.
     let status = unsafe {
         with::<E>(c, Call3::DoStep, |inst| {
-            if event_handling_needed.is_null()
-                || terminate_simulation.is_null()
-                || early_return.is_null()
-                || last_successful_time.is_null()
-            {
+            if outputs.any_null() {
                 return Err(Failure::usage(
                     "eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL",
                 ));
             }
-            inst.begin_step(current_communication_point, communication_step_size)?;
-            progress = Some(inst.continue_step()?);
+            match inst.do_step3(current_communication_point, communication_step_size)? {
+                // Checked non-NULL above (the enclosing `unsafe`).
+                StepProgress::Done(o) => outputs.write(o),
+                StepProgress::Intermediate(t) => paused = Some(t),
+            }
             Ok(Status::Ok)
         })
     };
+    match paused {
+        None => status,
+        // SAFETY: forwarded; the output pointers were checked non-NULL.
+        Some(t) => unsafe { intermediate_updates::<E>(c, t, outputs) },
+    }
+}
+
+/// The output arguments of `fmi3DoStep`.
+#[derive(Clone, Copy)]
+struct StepOutputs {
+    event_handling_needed: *mut fmi3Boolean,
+    terminate_simulation: *mut fmi3Boolean,
+    early_return: *mut fmi3Boolean,
+    last_successful_time: *mut fmi3Float64,
+}
+
+impl StepOutputs {
+    fn any_null(&self) -> bool {
+        self.event_handling_needed.is_null()
+            || self.terminate_simulation.is_null()
+            || self.early_return.is_null()
+            || self.last_successful_time.is_null()
+    }
+
+    /// # Safety
+    /// None of the pointers is NULL ([`any_null`](Self::any_null)); each points at a writable
+    /// value (FMI contract).
+    unsafe fn write(self, o: StepOutcome) {
+        // SAFETY: per the contract.
+        unsafe {
+            *self.event_handling_needed = o.event.into();
+            *self.terminate_simulation = o.terminate.into();
+            *self.early_return = o.early.into();
+            *self.last_successful_time = o.last_time;
+        }
+    }
+}
+
+/// The rest of an `fmi3DoStep` that paused after an integrator step at `t`: calls the
+/// importer's intermediate-update callback (the instance in Intermediate Update Mode, no
+/// reference to it alive), then resumes the step or returns early when the importer asks,
+/// until the step is done.
+///
+/// # Safety
+/// As for [`do_step`]; the output pointers are not NULL.
+#[cold]
+unsafe fn intermediate_updates<E: Exported>(
+    c: fmi3Instance,
+    mut t: fmi3Float64,
+    outputs: StepOutputs,
+) -> fmi3Status {
     loop {
-        match progress.take() {
+        // SAFETY: the instance is live (contract); no reference to it is alive here.
+        let Some(cb) = (unsafe { glue::instance::<E>(c) }).and_then(|inst| {
+            inst.phase = Phase::IntermediateUpdateMode;
+            inst.intermediate_update
+        }) else {
+            return fmi3Status::fmi3Error;
+        };
+        let (mut requested, mut t_early) = (fmi3False, t);
+        let can_return_early = {
+            // SAFETY: as above.
+            let inst = unsafe { glue::instance::<E>(c) };
+            inst.is_some_and(|i| i.cs.early_return)
+        };
+        let called = catch_unwind(AssertUnwindSafe(|| {
+            // SAFETY: the importer's callback with its environment and valid output
+            // pointers; the instance is in Intermediate Update Mode, so any call the
+            // importer makes into it meets the call-sequence table.
+            unsafe {
+                (cb.callback)(
+                    cb.env,
+                    t,
+                    fmi3False,
+                    fmi3False,
+                    fmi3True,
+                    u8::from(can_return_early),
+                    &mut requested,
+                    &mut t_early,
+                )
+            }
+        }));
+        // SAFETY: the instance is live (contract); the callback has returned.
+        let Some(inst) = (unsafe { glue::instance::<E>(c) }) else {
+            return fmi3Status::fmi3Error;
+        };
+        if let Err(p) = called {
+            inst.phase = Phase::Fatal;
+            inst.log.log(
+                Status::Fatal,
+                "logStatusFatal",
+                &format!(
+                    "fmi3DoStep: the intermediate-update callback panicked: {}",
+                    panic_message(p.as_ref())
+                ),
+            );
+            return fmi3Status::fmi3Fatal;
+        }
+        inst.phase = Phase::StepComplete;
+        let early = requested != 0 && can_return_early;
+        let mut progress = None;
+        // SAFETY: forwarded.
+        let status = unsafe {
+            with::<E>(c, Call3::DoStep, |inst| {
+                progress = Some(if early {
+                    inst.return_early(t_early)?
+                } else {
+                    inst.continue_step()?
+                });
+                Ok(Status::Ok)
+            })
+        };
+        match progress {
             None => return status,
             Some(StepProgress::Done(o)) => {
-                // SAFETY: checked non-NULL above.
-                unsafe {
-                    *event_handling_needed = o.event.into();
-                    *terminate_simulation = o.terminate.into();
-                    *early_return = o.early.into();
-                    *last_successful_time = o.last_time;
-                }
+                // SAFETY: not NULL (contract).
+                unsafe { outputs.write(o) };
                 return fmi3Status::fmi3OK;
             }
-            Some(StepProgress::Intermediate(t)) => {
-                // SAFETY: the instance is live (contract); no reference to it is alive here.
-                let Some(cb) = (unsafe { glue::instance::<E>(c) }).and_then(|inst| {
-                    inst.phase = Phase::IntermediateUpdateMode;
-                    inst.intermediate_update
-                }) else {
-                    return fmi3Status::fmi3Error;
-                };
-                let (mut requested, mut t_early) = (fmi3False, t);
-                let can_return_early = {
-                    // SAFETY: as above.
-                    let inst = unsafe { glue::instance::<E>(c) };
-                    inst.is_some_and(|i| i.cs.early_return)
-                };
-                let called = catch_unwind(AssertUnwindSafe(|| {
-                    // SAFETY: the importer's callback with its environment and valid output
-                    // pointers; the instance is in Intermediate Update Mode, so any call the
-                    // importer makes into it meets the call-sequence table.
-                    unsafe {
-                        (cb.callback)(
-                            cb.env,
-                            t,
-                            fmi3False,
-                            fmi3False,
-                            fmi3True,
-                            u8::from(can_return_early),
-                            &mut requested,
-                            &mut t_early,
-                        )
-                    }
-                }));
-                // SAFETY: the instance is live (contract); the callback has returned.
-                let Some(inst) = (unsafe { glue::instance::<E>(c) }) else {
-                    return fmi3Status::fmi3Error;
-                };
-                if let Err(p) = called {
-                    inst.phase = Phase::Fatal;
-                    inst.log.log(
-                        Status::Fatal,
-                        "logStatusFatal",
-                        &format!(
-                            "fmi3DoStep: the intermediate-update callback panicked: {}",
-                            panic_message(p.as_ref())
-                        ),
-                    );
-                    return fmi3Status::fmi3Fatal;
-                }
-                inst.phase = Phase::StepComplete;
-                let early = requested != 0 && can_return_early;
-                // SAFETY: forwarded.
-                let status = unsafe {
-                    with::<E>(c, Call3::DoStep, |inst| {
-                        progress = Some(if early {
-                            inst.return_early(t_early)?
-                        } else {
-                            inst.continue_step()?
-                        });
-                        Ok(Status::Ok)
-                    })
-                };
-                if progress.is_none() {
-                    return status;
-                }
-            }
+            Some(StepProgress::Intermediate(next)) => t = next,
         }
     }
 }

@@ -1,16 +1,17 @@
 //! The ABI layer driven in process (no shared library): panics become fmi2Fatal, Model
-//! Exchange event iteration (handle_event, iterate, stop), time events, and Co-Simulation
-//! stops mid-step.
+//! Exchange event iteration (handle_event, iterate, stop), time events, Co-Simulation
+//! stops mid-step, and FMI 3.0 steps that nothing pauses against FMI 2.0's.
 
 use std::ffi::CString;
 use std::os::raw::c_int;
 use std::ptr::null_mut;
 
 use drake_core::{EventOutcome, Result, SampleTime, System};
-use drake_fmu_export::abi;
 use drake_fmu_export::ffi::*;
 use drake_fmu_export::layout::Layout;
-use drake_fmu_export::{Exported, FmuOptions};
+use drake_fmu_export::layout3::Layout3;
+use drake_fmu_export::{abi, abi3, ffi3};
+use drake_fmu_export::{Exported, FmuOptions, Form3};
 
 /// A falling point that bounces at 0 (guard -> handler flips v), asks for a second event pass
 /// once (iterate), stops when the flipped speed is below 1, and panics when x exceeds 100.
@@ -370,5 +371,150 @@ fn model_exchange_projection_signals_changed_states() {
             "{xs:?}"
         );
         abi::free_instance::<C>(c);
+    }
+}
+
+/// An FMI 3.0 Co-Simulation instance of the toy (no intermediate-update callback).
+fn new3(event_mode: bool, early_return: bool) -> ffi3::fmi3Instance {
+    let layout = Layout::new(&Toy, &FmuOptions::default());
+    let token = CString::new(Layout3::new(&layout, &Toy, Form3::default()).token).unwrap();
+    let name = CString::new("toy3").unwrap();
+    // SAFETY: valid strings; no callbacks.
+    let c = unsafe {
+        abi3::instantiate_co_simulation::<M>(
+            name.as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            0,
+            0,
+            event_mode.into(),
+            early_return.into(),
+            std::ptr::null(),
+            0,
+            null_mut(),
+            None,
+            None,
+        )
+    };
+    assert!(!c.is_null());
+    c
+}
+
+/// `fmi3GetFloat64` of the FMI 3.0 variable that holds FMI 2.0's Real `vr2`.
+fn get3(c: ffi3::fmi3Instance, vr2: u32) -> f64 {
+    let layout = Layout::new(&Toy, &FmuOptions::default());
+    let vr = Layout3::new(&layout, &Toy, Form3::default()).vr_of(vr2 as usize);
+    let mut v = 0.0;
+    // SAFETY: valid instance and buffers.
+    assert_eq!(
+        unsafe { abi3::get_float64::<M>(c, &vr, 1, &mut v, 1) },
+        ffi3::fmi3Status::fmi3OK
+    );
+    v
+}
+
+/// FMI 3.0 Co-Simulation that nothing pauses (no intermediate-update callback; Event Mode
+/// unused, or used without early return) takes FMI 2.0's step through `fmi3DoStep`: over 1 s
+/// steps with bounces and sample hits inside, every step ends at its end point with
+/// no flag set and the same state as FMI 2.0's, bit for bit; the stop inside a step is
+/// `terminateSimulation` at FMI 2.0's `lastSuccessfulTime`, with `earlyReturn` only where the
+/// importer allowed it.
+#[test]
+fn fmi3_steps_nothing_pauses_are_the_fmi2_steps() {
+    let c2 = new(1);
+    let mut reference = Vec::new();
+    let last2;
+    // SAFETY: `c2` is a live instance throughout.
+    unsafe {
+        abi::enter_initialization_mode::<M>(c2);
+        abi::exit_initialization_mode::<M>(c2);
+        let mut t = 0.0;
+        while abi::do_step::<M>(c2, t, 1.0, 1) == fmi2Status::fmi2OK {
+            t += 1.0;
+            reference.push([get(c2, POS), get(c2, VEL), get(c2, XD)]);
+        }
+        let mut last = 0.0;
+        abi::get_real_status::<M>(c2, fmi2LastSuccessfulTime, &mut last);
+        last2 = last;
+        reference.push([get(c2, POS), get(c2, VEL), get(c2, XD)]);
+        abi::free_instance::<M>(c2);
+    }
+    // From height 1 at rest: impacts at t1 = sqrt(2/9.81) (speed v1 -> v1/2) and t2 = t1 +
+    // v1/9.81 (v1/2 -> v1/4), both in the first step; the third, at t2 + v1/19.62 (v1/4 ->
+    // v1/8 < 1), stops the run inside the second step.
+    let t1 = (2.0f64 / 9.81).sqrt();
+    let v1 = 9.81 * t1;
+    let t2 = t1 + v1 / 9.81;
+    let (dt, v) = (1.0 - t2, v1 / 4.0);
+    assert_eq!(reference.len(), 2, "{reference:?}");
+    assert!(
+        (reference[0][0] - (v * dt - 4.905 * dt * dt)).abs() < 1e-6
+            && (reference[0][1] - (v - 9.81 * dt)).abs() < 1e-6,
+        "the state at t = 1 after two impacts: {reference:?}"
+    );
+    assert!((last2 - (t2 + v1 / 19.62)).abs() < 1e-6, "{last2}");
+    for (event_mode, early_return) in [(false, false), (false, true), (true, false)] {
+        let c = new3(event_mode, early_return);
+        let what = format!("eventModeUsed = {event_mode}, earlyReturnAllowed = {early_return}");
+        let mut got = Vec::new();
+        // SAFETY: `c` is a live instance throughout; the output pointers are valid.
+        unsafe {
+            let ok = ffi3::fmi3Status::fmi3OK;
+            assert_eq!(
+                abi3::enter_initialization_mode::<M>(c, 0, 0.0, 0.0, 0, 0.0),
+                ok
+            );
+            assert_eq!(abi3::exit_initialization_mode::<M>(c), ok);
+            if event_mode {
+                let (mut need, mut term, mut nom, mut val, mut next_def) = (1, 0, 0, 0, 0);
+                let mut next = 0.0;
+                while need != 0 {
+                    assert_eq!(
+                        abi3::update_discrete_states::<M>(
+                            c,
+                            &mut need,
+                            &mut term,
+                            &mut nom,
+                            &mut val,
+                            &mut next_def,
+                            &mut next
+                        ),
+                        ok
+                    );
+                }
+                assert_eq!(abi3::enter_step_mode::<M>(c), ok);
+            }
+            let mut t = 0.0;
+            loop {
+                let (mut ev, mut term, mut early) = (1, 1, 1);
+                let mut last = f64::NAN;
+                assert_eq!(
+                    abi3::do_step::<M>(c, t, 1.0, 1, &mut ev, &mut term, &mut early, &mut last),
+                    ok,
+                    "{what}"
+                );
+                got.push([get3(c, POS), get3(c, VEL), get3(c, XD)]);
+                assert_eq!(
+                    ev, 0,
+                    "{what}: eventHandlingNeeded is never set without a pause"
+                );
+                if term != 0 {
+                    assert_eq!(last, last2, "{what}: the stop is FMI 2.0's");
+                    assert_eq!(early != 0, early_return, "{what}: earlyReturn at the stop");
+                    break;
+                }
+                assert_eq!((early, last), (0, t + 1.0), "{what}: the step's end point");
+                t = last;
+            }
+            assert_eq!(got, reference, "{what}: the states are FMI 2.0's");
+            // Stopped: the next step reports the stop again and does not move.
+            let (mut ev, mut term, mut early, mut last) = (1, 0, 1, f64::NAN);
+            assert_eq!(
+                abi3::do_step::<M>(c, last2, 0.5, 1, &mut ev, &mut term, &mut early, &mut last),
+                ok
+            );
+            assert_eq!((ev, term, early, last), (0, 1, 0, last2), "{what}");
+            abi3::free_instance::<M>(c);
+        }
     }
 }

@@ -130,35 +130,98 @@ impl<S: System + 'static> Instance<S> {
             self.phase = Phase::StepFailed;
             return Ok(Status::Discard);
         }
-        self.sim.snapshot_into(&mut self.good);
-        let result = self
-            .sim
-            .set_input(&self.u)
-            .and_then(|()| self.sim.advance_to(target));
-        match result {
-            Ok(Advance::Reached) => Ok(Status::Ok),
-            Ok(Advance::Stopped(ts)) => {
-                self.stopped = true;
+        match self.advance_step(tc, target)? {
+            Advance::Reached => Ok(Status::Ok),
+            Advance::Stopped(ts) => {
+                self.model_stopped(ts);
                 self.phase = Phase::StepFailed;
-                self.log.debug("logEvents", || {
-                    format!("the model stopped the simulation at t = {ts}")
-                });
                 Ok(Status::Discard)
             }
-            Err(e) => Err(self.step_failed(tc, target, e)),
         }
     }
 
-    /// Starts an FMI 3.0 step from `tc` by `h` (the checks of [`do_step`](Self::do_step));
-    /// [`continue_step`](Self::continue_step) runs it.
-    pub fn begin_step(&mut self, tc: f64, h: f64) -> Outcome<()> {
+    /// The one step both versions share when nothing pauses it: the state saved for a
+    /// failure, the inputs applied, the simulator advanced to `target` with the events inside
+    /// handled there.
+    fn advance_step(&mut self, tc: f64, target: f64) -> Outcome<Advance> {
+        self.sim.snapshot_into(&mut self.good);
+        self.sim
+            .set_input(&self.u)
+            .and_then(|()| self.sim.advance_to(target))
+            .map_err(|e| self.step_failed(tc, target, e))
+    }
+
+    /// An event handler stopped the simulation at `ts`.
+    fn model_stopped(&mut self, ts: f64) {
+        self.stopped = true;
+        self.log.debug("logEvents", || {
+            format!("the model stopped the simulation at t = {ts}")
+        });
+    }
+
+    /// Where an FMI 3.0 step of this instance pauses: at event instants in Event Mode with
+    /// early return (or with clocks, so that the importer activates them), after each
+    /// integrator step with an intermediate-update callback; nowhere otherwise.
+    fn step_pause(&self) -> Pause {
+        Pause {
+            at_events: self.cs.event_mode && (self.cs.early_return || self.clocked()),
+            after_steps: self.cs.intermediate_update,
+        }
+    }
+
+    /// `fmi3DoStep(tc, h)`: when nothing pauses the step ([`step_pause`](Self::step_pause)
+    /// is none: no intermediate-update callback, and no Event Mode with early return or
+    /// clocks) it is FMI 2.0's step ([`advance_step`](Self::advance_step)) with FMI 3.0's
+    /// outputs; otherwise the resumable step ([`begin_step`](Self::begin_step),
+    /// [`continue_step`](Self::continue_step)). Both advance the simulator the same way
+    /// (`advance_to` is `advance_until` with no pause).
+    pub fn do_step3(&mut self, tc: f64, h: f64) -> Outcome<StepProgress> {
+        if self.step_pause() != Pause::default() {
+            self.begin_step(tc, h)?;
+            return self.continue_step();
+        }
         let target = self.check_step(tc, h)?;
+        self.check_no_event_pending()?;
+        if self.stopped {
+            return Ok(StepProgress::Done(StepOutcome {
+                terminate: true,
+                last_time: self.sim.time(),
+                ..StepOutcome::default()
+            }));
+        }
+        Ok(StepProgress::Done(match self.advance_step(tc, target)? {
+            Advance::Reached => StepOutcome {
+                last_time: self.sim.time(),
+                ..StepOutcome::default()
+            },
+            Advance::Stopped(ts) => {
+                self.model_stopped(ts);
+                StepOutcome {
+                    terminate: true,
+                    early: self.cs.early_return && ts < target,
+                    last_time: ts,
+                    ..StepOutcome::default()
+                }
+            }
+        }))
+    }
+
+    /// A step may not start while the last one's event awaits Event Mode.
+    fn check_no_event_pending(&self) -> Outcome<()> {
         if self.event_pending {
             return Err(Failure::usage(format!(
                 "the last step returned at an event at t = {} (eventHandlingNeeded = true): handle it in Event Mode (fmi3EnterEventMode) before the next step",
                 self.sim.time()
             )));
         }
+        Ok(())
+    }
+
+    /// Starts an FMI 3.0 step that may pause, from `tc` by `h` (the checks of
+    /// [`do_step`](Self::do_step)); [`continue_step`](Self::continue_step) runs it.
+    fn begin_step(&mut self, tc: f64, h: f64) -> Outcome<()> {
+        let target = self.check_step(tc, h)?;
+        self.check_no_event_pending()?;
         self.step = StepInProgress {
             target,
             early: false,
@@ -188,11 +251,7 @@ impl<S: System + 'static> Instance<S> {
         }
         // With clocks the step pauses at the ticks too, so that the importer can activate
         // them in Event Mode; without early return, an event inside the step is handled here.
-        let clocked = self.clocked();
-        let pause = Pause {
-            at_events: self.cs.event_mode && (self.cs.early_return || clocked),
-            after_steps: self.cs.intermediate_update,
-        };
+        let pause = self.step_pause();
         let progress = loop {
             match self.sim.advance_until(target, pause) {
                 Ok(Progress::Event(te)) if te < target && !self.cs.early_return => {
@@ -212,10 +271,7 @@ impl<S: System + 'static> Instance<S> {
                 ..StepOutcome::default()
             }),
             Progress::Stopped(ts) => {
-                self.stopped = true;
-                self.log.debug("logEvents", || {
-                    format!("the model stopped the simulation at t = {ts}")
-                });
+                self.model_stopped(ts);
                 StepProgress::Done(StepOutcome {
                     terminate: true,
                     early: self.cs.early_return && ts < target,
