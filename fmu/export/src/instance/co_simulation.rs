@@ -2,7 +2,8 @@
 //! inputs held, locating events inside the step.
 //!
 //! - FMI 2.0 (`fmi2DoStep`): events are handled inside the step; a stop is `Discard`.
-//! - FMI 3.0 (`fmi3DoStep`): the same, or, when the importer uses Event Mode and allows early
+//! - FMI 3.0 (`fmi3DoStep`): the same step, by the same code (`advance_step`), when nothing
+//!   pauses it ([`Instance::do_step3`]); or, when the importer uses Event Mode and allows early
 //!   return, the step pauses at the first event instant (a guard crossing located to the
 //!   event tolerance, a sample hit, an input change that fires a guard) and returns there
 //!   with `eventHandlingNeeded`; the importer runs the event passes in Event Mode
