@@ -8,7 +8,8 @@
 //!   cost per output step without the fixed cost of loading;
 //! - each ball's error at t = 10 s against the exact solution (event accuracy);
 //! - the same for the FMI 3.0 exports of the same binaries (`c/bench_caller3.c`: ns per
-//!   fmi3DoStep; fmpy per output step), beside the FMI 2.0 numbers;
+//!   fmi3DoStep; fmpy per output step), beside the FMI 2.0 numbers, and both versions paired
+//!   in one process (`c/bench_caller23.c`: the quartiles of the per-run fmi3 / fmi2 ratio);
 //! - the prebuilt runtime against the same models compiled each as its own cdylib: export
 //!   time, FMU size, load time, fmi2DoStep cost (`BENCH_RUNTIME_ONLY=1` runs only this).
 //!
@@ -268,7 +269,12 @@ fn main() {
     }
     let caller = work.join("bench_caller");
     let caller3 = work.join("bench_caller3");
-    for (src, exe) in [("bench_caller.c", &caller), ("bench_caller3.c", &caller3)] {
+    let caller23 = work.join("bench_caller23");
+    for (src, exe) in [
+        ("bench_caller.c", &caller),
+        ("bench_caller3.c", &caller3),
+        ("bench_caller23.c", &caller23),
+    ] {
         run(Command::new("cc")
             .args(["-O2", "-I"])
             .arg(&headers)
@@ -339,6 +345,33 @@ fn main() {
             b / a,
             (qa - qb).abs()
         );
+    }
+
+    println!(
+        "\n### FMI 3.0 against FMI 2.0 paired in one process (10 x BENCH_RUNS runs, order alternating)\n"
+    );
+    println!("| model | communication step | fmi3 / fmi2 per run: median (quartiles) | fastest run fmi2DoStep / fmi3DoStep (ns) |");
+    println!("|---|---|---|---|");
+    // One library (the FMI 2.0 archive's: the same binary), each version's resources.
+    for (m, so, guid, so3, token) in [
+        ("SimpleCT", &ct_so, &ct_guid, &ct3_so, &ct3_token),
+        ("BouncingBall", &bb_so, &bb_guid, &bb3_so, &bb3_token),
+    ] {
+        for h in [0.01, 0.1] {
+            let out = run(Command::new(&caller23).arg(so).args([
+                guid.as_str(),
+                token.as_str(),
+                &resources_uri(so),
+                resources_uri(so3).trim_start_matches("file://"),
+                &h.to_string(),
+                &(10 * runs).to_string(),
+            ]));
+            let f: Vec<&str> = out.split_whitespace().collect();
+            println!(
+                "| {m} | {h} s | {} ({}-{}) | {} / {} |",
+                f[1], f[3], f[5], f[8], f[10]
+            );
+        }
     }
 
     println!(
