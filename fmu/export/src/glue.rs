@@ -12,7 +12,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
 use super::fsm::{Mask, Phase};
-use super::instance::{Failure, Instance, Interface, Logger, Outcome, Status, Version};
+use super::instance::{Failure, Instance, Interface, Logger, Outcome, Saved, Status, Version};
 use super::layout::Layout;
 use super::layout3::Layout3;
 use super::Exported;
@@ -409,7 +409,7 @@ const STATE_MAGIC: u64 = 0x5354_4154_4544_524b; // "KRDETATS"
 /// A saved FMU state as handed to the master.
 struct SavedState {
     magic: u64,
-    bytes: Vec<u8>,
+    state: Saved,
 }
 
 /// # Safety
@@ -423,19 +423,19 @@ unsafe fn saved<'a>(s: *mut c_void) -> Option<&'a mut SavedState> {
     (st.magic == STATE_MAGIC).then_some(st)
 }
 
-/// Stores `bytes` in `*state`: overwritten when it is one of ours, else a new state.
+/// Stores `state` in `*ptr`: overwritten when it is one of ours, else a new state.
 ///
 /// # Safety
-/// `state` is non-NULL and points at NULL or a state of this module.
-unsafe fn store(state: *mut *mut c_void, bytes: Vec<u8>) {
+/// `ptr` is non-NULL and points at NULL or a state of this module.
+unsafe fn store(ptr: *mut *mut c_void, state: Saved) {
     // SAFETY: contract above.
     unsafe {
-        match saved(*state) {
-            Some(existing) => existing.bytes = bytes,
+        match saved(*ptr) {
+            Some(existing) => existing.state = state,
             None => {
-                *state = Box::into_raw(Box::new(SavedState {
+                *ptr = Box::into_raw(Box::new(SavedState {
                     magic: STATE_MAGIC,
-                    bytes,
+                    state,
                 })) as *mut c_void
             }
         }
@@ -453,12 +453,12 @@ pub unsafe fn get_state<S: drake_core::System>(
     if state.is_null() {
         return Err(Failure::usage("FMUState is NULL"));
     }
-    // SAFETY: checked non-NULL; contract above. One of our states is overwritten in place
-    // (its buffer reused), else a new one is made.
+    // SAFETY: checked non-NULL; contract above. One of our states is saved over in place
+    // (its buffers reused), else a new one is made.
     unsafe {
         match saved(*state) {
             Some(existing) => {
-                inst.save_into(&mut existing.bytes)?;
+                inst.save_over(&mut existing.state)?;
             }
             None => store(state, inst.save()?),
         }
@@ -480,7 +480,7 @@ pub unsafe fn set_state<S: drake_core::System>(
             "FMUState is NULL or not a state of this FMU",
         ));
     };
-    inst.restore(&s.bytes)
+    inst.restore(&s.state)
 }
 
 /// `FreeFMUstate`: frees `*state` and sets it to NULL (NULL is a no-op).
@@ -514,7 +514,7 @@ pub unsafe fn state_size(state: *mut c_void, size: *mut usize) -> Outcome {
             "FMUState is NULL or not a state of this FMU",
         ));
     };
-    out(size, s.bytes.len(), "size")?;
+    out(size, s.state.to_bytes().len(), "size")?;
     Ok(Status::Ok)
 }
 
@@ -529,18 +529,20 @@ pub unsafe fn serialize(state: *mut c_void, buf: *mut u8, size: usize) -> Outcom
             "FMUState is NULL or not a state of this FMU",
         ));
     };
-    if size < s.bytes.len() {
+    let bytes = s.state.to_bytes();
+    if size < bytes.len() {
         return Err(Failure::usage(format!(
             "the buffer has {size} bytes, the state needs {}",
-            s.bytes.len()
+            bytes.len()
         )));
     }
-    let dst = array_mut(buf, s.bytes.len(), "serializedState")?;
-    dst.copy_from_slice(&s.bytes);
+    let dst = array_mut(buf, bytes.len(), "serializedState")?;
+    dst.copy_from_slice(&bytes);
     Ok(Status::Ok)
 }
 
-/// `DeSerializeFMUstate`: checks the bytes (magic, version, model, interface, size) first.
+/// `DeSerializeFMUstate`: reads and checks every field of the bytes (magic, version, model,
+/// interface, sizes, codes) before storing the state.
 ///
 /// # Safety
 /// `buf` holds `size` bytes; `state` is NULL or points at NULL or a state pointer.
@@ -553,15 +555,9 @@ pub unsafe fn deserialize<S: drake_core::System>(
     if state.is_null() {
         return Err(Failure::usage("FMUState is NULL"));
     }
-    let bytes = array(buf, size, "serializedState")?.to_vec();
-    super::state::Reader::new(
-        &bytes,
-        inst.token(),
-        inst.interface == Interface::CoSimulation,
-    )
-    .map_err(Failure::usage)?;
+    let read = inst.read_state(array(buf, size, "serializedState")?)?;
     // SAFETY: checked non-NULL; contract above.
-    unsafe { store(state, bytes) };
+    unsafe { store(state, read) };
     Ok(Status::Ok)
 }
 

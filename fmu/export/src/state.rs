@@ -30,13 +30,7 @@ pub struct Writer {
 impl Writer {
     /// A header for model `guid`.
     pub fn new(guid: &str, co_simulation: bool) -> Self {
-        Self::reusing(Vec::with_capacity(256), guid, co_simulation)
-    }
-
-    /// A header for model `guid`, written into `buf` (cleared first; its allocation is kept,
-    /// so saving a state over an earlier one of the same size allocates nothing).
-    pub fn reusing(mut buf: Vec<u8>, guid: &str, co_simulation: bool) -> Self {
-        buf.clear();
+        let mut buf = Vec::with_capacity(256);
         buf.extend_from_slice(MAGIC);
         buf.extend_from_slice(&VERSION.to_le_bytes());
         buf.extend_from_slice(&(co_simulation as u32).to_le_bytes());

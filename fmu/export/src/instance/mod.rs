@@ -42,6 +42,7 @@ pub use co_simulation::{CoSimulationFlags, IntermediateUpdate, StepOutcome, Step
 pub use drake_fmi::{Interface, Status};
 pub use log::{c_string, LogCallback, Logger};
 pub use model_exchange::EventUpdate;
+pub use saved::Saved;
 pub use values::{Slot, Slots};
 
 /// Which FMI version's ABI created an instance.
@@ -134,8 +135,6 @@ pub struct Instance<S: System + 'static> {
     z: Vec<f64>,
     /// Co-Simulation: the state before the current step, restored when it fails.
     good: SimulatorState,
-    /// Scratch: the simulator's state as `save` writes it.
-    scratch: SimulatorState,
     /// The model asked to stop (terminateSimulation; FMI 2.0 CS: fmi2Terminated).
     stopped: bool,
     /// FMI 3.0 Co-Simulation in Event Mode: a step paused at an event instant whose passes
@@ -186,7 +185,6 @@ impl<S: System + 'static> Instance<S> {
             options,
             resources: None,
             good: sim.snapshot(),
-            scratch: sim.snapshot(),
             sim,
             u: vec![0.0; layout.nu],
             params,
