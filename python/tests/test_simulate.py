@@ -43,8 +43,8 @@ def test_simulate_equals_drake_simulate(fmus, drake_bin, tmp_path, model, fmi_ty
     assert list(res.dtype.names) == names
     assert res.shape == (data.shape[0],)
     for k, n in enumerate(names):
-        # The CLI writes %.16g: equal to 16 significant digits.
-        np.testing.assert_allclose(res[n], data[:, k], rtol=2e-16 * 10, atol=1e-300)
+        # The CLI writes each number in its shortest round-trip form: the same bits.
+        np.testing.assert_array_equal(res[n], data[:, k])
 
 
 @pytest.mark.parametrize("model", ["BouncingBall", "Pendulum"])
