@@ -10,7 +10,7 @@ A[i][j] = 2 sin(0.37 (7 i + 13 j + 3)) - 0.8 n [i == j], Q[i][i] = 1 + i % 3,
 Q[i][j] = 0.2 / (1 + |i - j|); the discrete case uses A / (2 |A|_F).
 
     target/pyenv/bin/python benchmarks/python/analysis_bench.py --urdf examples/urdf/Iiwa7.urdf \
-        --sizes 10,50,100,200 --json target/analysis_bench.json
+        --sizes 10,50,100,200 --json target/analysis_bench.json [--only lyapunov]
 """
 
 from __future__ import annotations
@@ -123,18 +123,23 @@ def main(argv):
     ap.add_argument("--sizes", default="10,50,100,200")
     ap.add_argument("--min-seconds", type=float, default=0.3)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--only", choices=["linearize", "roa", "lyapunov"], default=None,
+                    help="run one part only")
     args = ap.parse_args(argv)
     from importlib import metadata
+    runs = lambda part: args.only in (None, part)
     out = {
         "python": sys.version.split()[0],
         "scipy": scipy.__version__,
-        "lyapunov": [lyapunov_case(int(n), args.min_seconds) for n in args.sizes.split(",")],
     }
+    if runs("lyapunov"):
+        out["lyapunov"] = [lyapunov_case(int(n), args.min_seconds) for n in args.sizes.split(",")]
     try:
         out["drake_version"] = metadata.version("drake")
-        if args.urdf:
+        if args.urdf and runs("linearize"):
             out["linearize"] = linearize_case(args.urdf, args.min_seconds)
-        out["roa"] = roa_cases(args.min_seconds)
+        if runs("roa"):
+            out["roa"] = roa_cases(args.min_seconds)
     except Exception as e:  # pydrake absent or failing: scipy's columns only
         out["pydrake_error"] = repr(e)
     write_json(out, args.json)

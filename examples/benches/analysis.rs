@@ -6,7 +6,9 @@
 //! solver), and Lyapunov equations of 10 to 200 states (ours: Bartels-Stewart on our real
 //! Schur form; scipy's `solve_continuous_lyapunov` / `solve_discrete_lyapunov` on LAPACK).
 //!
-//! `cargo bench -p drake-examples --bench analysis` prints the table. The peers come from
+//! `cargo bench -p drake-examples --bench analysis` prints the table;
+//! `ANALYSIS_BENCH_ONLY=lyapunov` (or `linearize`, `roa`) runs one part only, both sides.
+//! The peers come from
 //! `benchmarks/python/analysis_bench.py`, run with `target/pyenv/bin/python` (or
 //! `$DRAKE_PYTHON`) and `OPENBLAS_NUM_THREADS=1` (both sides single-threaded); without the
 //! venv those columns are empty. Times are medians of repeated calls; ratios are peer time
@@ -27,17 +29,30 @@ const SIZES: [usize; 4] = [10, 50, 100, 200];
 mod peer;
 use peer::{fmt_time, matrix, median_time, root};
 
+/// The part named by `ANALYSIS_BENCH_ONLY` (`linearize`, `roa` or `lyapunov`), if any.
+fn only() -> Option<String> {
+    std::env::var("ANALYSIS_BENCH_ONLY")
+        .ok()
+        .filter(|s| !s.is_empty())
+}
+
+/// Whether the part `what` runs (all of them without `ANALYSIS_BENCH_ONLY`).
+fn runs(what: &str) -> bool {
+    only().is_none_or(|o| o == what)
+}
+
 fn peers() -> Option<Value> {
     let sizes: Vec<String> = SIZES.iter().map(|n| n.to_string()).collect();
-    peer::run(
-        "analysis_bench.py",
-        &[
-            "--urdf".into(),
-            format!("{}/examples/urdf/Iiwa7.urdf", root()),
-            "--sizes".into(),
-            sizes.join(","),
-        ],
-    )
+    let mut args = vec![
+        "--urdf".into(),
+        format!("{}/examples/urdf/Iiwa7.urdf", root()),
+        "--sizes".into(),
+        sizes.join(","),
+    ];
+    if let Some(o) = only() {
+        args.extend(["--only".into(), o]);
+    }
+    peer::run("analysis_bench.py", &args)
 }
 
 fn row(what: &str, ours: f64, theirs: Option<f64>, check: &str) {
@@ -68,6 +83,12 @@ fn lyapunov_matrices(n: usize) -> (DMatrix<f64>, DMatrix<f64>) {
 }
 
 fn main() {
+    if let Some(o) = only() {
+        if !["linearize", "roa", "lyapunov"].contains(&o.as_str()) {
+            eprintln!("ANALYSIS_BENCH_ONLY={o}: expected linearize, roa or lyapunov");
+            std::process::exit(2);
+        }
+    }
     let py = peers();
     println!(
         "\nAnalysis: median time per call, ours vs peers (pydrake {}, scipy {}; ratio = peer / ours)",
@@ -81,7 +102,19 @@ fn main() {
         "case", "ours", "peer", "ratio"
     );
 
-    // Linearization of the arm at the Python script's state and input.
+    if runs("linearize") {
+        linearize_rows(py.as_ref());
+    }
+    if runs("roa") {
+        roa_rows(py.as_ref());
+    }
+    if runs("lyapunov") {
+        lyapunov_rows(py.as_ref());
+    }
+}
+
+/// Linearization of the arm at the Python script's state and input.
+fn linearize_rows(py: Option<&Value>) {
     let plant =
         RigidBodyPlant::from_urdf_file(format!("{}/examples/urdf/Iiwa7.urdf", root())).unwrap();
     let n = plant.num_dofs();
@@ -90,7 +123,7 @@ fn main() {
     let u: Vec<f64> = (0..drake_core::System::num_inputs(&plant))
         .map(|k| 0.3 * k as f64)
         .collect();
-    let pl = py.as_ref().map(|p| &p["linearize"]);
+    let pl = py.map(|p| &p["linearize"]);
     let pa = pl.and_then(|l| matrix(&l["A"]));
     for (label, method) in [
         (
@@ -116,10 +149,12 @@ fn main() {
         };
         row(label, t, pl.and_then(|l| l["seconds"].as_f64()), &check);
     }
+}
 
-    // Regions of attraction.
+/// Regions of attraction.
+fn roa_rows(py: Option<&Value>) {
     let vdp = VanDerPol::reversed(1.0).system();
-    let pr = py.as_ref().and_then(|p| p["roa"].as_array().cloned());
+    let pr = py.and_then(|p| p["roa"].as_array().cloned());
     let cases: [(&str, &dyn drake_core::System, Vec<f64>); 2] = [
         ("region of attraction: cubic", &SimpleCt, vec![0.0]),
         (
@@ -153,9 +188,11 @@ fn main() {
         };
         row(label, t, peer.and_then(|p| p["seconds"].as_f64()), &check);
     }
+}
 
-    // Lyapunov equations.
-    let pl = py.as_ref().and_then(|p| p["lyapunov"].as_array().cloned());
+/// Lyapunov equations.
+fn lyapunov_rows(py: Option<&Value>) {
+    let pl = py.and_then(|p| p["lyapunov"].as_array().cloned());
     for (k, &n) in SIZES.iter().enumerate() {
         let (a, q) = lyapunov_matrices(n);
         let ad = &a / (2.0 * a.norm());
