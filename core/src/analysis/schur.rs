@@ -2,15 +2,28 @@
 //!
 //! Written here because nalgebra 0.33's `Schur` does not converge on some ordinary matrices
 //! (its QR iteration has no exceptional shifts: it loops forever with the default settings),
-//! and the analysis tools must never hang. The algorithm is the textbook one LAPACK's
-//! `dlahqr` implements: Householder reduction to Hessenberg form (nalgebra's), then the
+//! faer 0.24 keeps its real Schur form private, and the analysis tools must never hang. The
+//! algorithm is the textbook one LAPACK's `dlahqr` implements: Householder reduction to
+//! Hessenberg form (faer's blocked `hessenberg_in_place` from [`FAER_HESSENBERG_MIN`] states
+//! on, nalgebra's unblocked one below, where faer's setup costs more than it saves), then the
 //! Francis double-shift QR iteration with the Ahues-Tisseur deflation test and exceptional
 //! shifts after 10 and 20 iterations without deflation, accumulating the transformations;
 //! 2 x 2 diagonal blocks with real eigenvalues are split by a rotation, so that the 2 x 2
 //! blocks of `T` hold exactly the complex-conjugate pairs.
 
 use crate::error::{Error, Result};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::evd::hessenberg::{hessenberg_in_place, hessenberg_in_place_scratch};
+use faer::linalg::householder::{
+    apply_block_householder_sequence_on_the_right_in_place_scratch,
+    apply_block_householder_sequence_on_the_right_in_place_with_conj,
+};
+use faer::{Conj, MatMut, MatRef, Par};
 use nalgebra::{Complex, DMatrix};
+
+/// From this size on the Hessenberg reduction is faer's blocked one (measured: at n = 200
+/// 2.3 ms against nalgebra's 4.7 ms with `Q`; at n = 10 faer takes 10 us, nalgebra 1 us).
+pub const FAER_HESSENBERG_MIN: usize = 48;
 
 /// A real Schur decomposition `A = U T U^T`: `U` orthogonal, `T` upper quasi-triangular with
 /// 1 x 1 blocks (real eigenvalues) and 2 x 2 blocks (complex pairs, `T[k+1, k] != 0`).
@@ -180,6 +193,47 @@ fn split_real_block(h: &mut Sq<'_>, z: &mut Sq<'_>, p: usize) {
     h.s(p + 1, p, 0.0);
 }
 
+/// The Hessenberg reduction `A = Q H Q^T` of the square matrix `a` (`n >= 1`): `H` and `Q`
+/// column-major (entries of `H` below the subdiagonal are not cleared).
+fn hessenberg(a: &DMatrix<f64>) -> (Vec<f64>, Vec<f64>) {
+    let n = a.nrows();
+    if n < FAER_HESSENBERG_MIN {
+        let (q, h) = a.clone().hessenberg().unpack();
+        return (h.as_slice().to_vec(), q.as_slice().to_vec());
+    }
+    // faer: the reflectors in the lower part of `h`, their block factors in `factors`; `Q` is
+    // the identity with the reflector sequence applied on the right (as faer's own `evd`).
+    let mut h = a.as_slice().to_vec();
+    let mut q = vec![0.0; n * n];
+    for i in 0..n {
+        q[i * n + i] = 1.0;
+    }
+    let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n - 1, n - 1);
+    let mut factors = vec![0.0; bs * (n - 1)];
+    let par = Par::Seq;
+    let mut buf = MemBuffer::new(StackReq::any_of(&[
+        hessenberg_in_place_scratch::<f64>(n, bs, par, Default::default()),
+        apply_block_householder_sequence_on_the_right_in_place_scratch::<f64>(n - 1, bs, n - 1),
+    ]));
+    let stack = MemStack::new(&mut buf);
+    hessenberg_in_place(
+        MatMut::from_column_major_slice_mut(&mut h, n, n),
+        MatMut::from_column_major_slice_mut(&mut factors, bs, n - 1),
+        par,
+        stack,
+        Default::default(),
+    );
+    apply_block_householder_sequence_on_the_right_in_place_with_conj(
+        MatRef::from_column_major_slice(&h, n, n).submatrix(1, 0, n - 1, n - 1),
+        MatRef::from_column_major_slice(&factors, bs, n - 1),
+        Conj::No,
+        MatMut::from_column_major_slice_mut(&mut q, n, n).submatrix_mut(1, 1, n - 1, n - 1),
+        par,
+        stack,
+    );
+    (h, q)
+}
+
 /// The real Schur decomposition of the square matrix `a`. Errors: a non-square or
 /// non-finite matrix, or the QR iteration not converging (30 iterations per eigenvalue on
 /// average; not seen in practice).
@@ -201,9 +255,7 @@ pub fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur> {
             t: DMatrix::zeros(0, 0),
         });
     }
-    let (q, hm) = a.clone().hessenberg().unpack();
-    let mut hbuf = hm.as_slice().to_vec();
-    let mut zbuf = q.as_slice().to_vec();
+    let (mut hbuf, mut zbuf) = hessenberg(a);
     let mut h = Sq { a: &mut hbuf, n };
     let mut z = Sq { a: &mut zbuf, n };
     for j in 0..n {
@@ -437,7 +489,7 @@ mod tests {
 
     #[test]
     fn matrices_nalgebra_does_not_converge_on() {
-        for n in [1, 2, 3, 7, 20, 50, 120] {
+        for n in [1, 2, 3, 7, 20, 47, 48, 50, 120, 201] {
             let a = DMatrix::from_fn(n, n, |i, j| {
                 ((i * 7 + j * 13) as f64 * 0.37).sin() - if i == j { n as f64 } else { 0.0 }
             });
