@@ -206,6 +206,9 @@ for case in json.load(sys.stdin):
         "Xc": sl.solve_continuous_lyapunov(a.T, -q).tolist(),
         # Our A^T X A - X + Q = 0 is scipy's a X a^T - X + q = 0 with a = A^T.
         "Xd": sl.solve_discrete_lyapunov(ad.T, q).tolist(),
+        # A non-symmetric Q (ours then solves the general Sylvester form).
+        "Xcn": sl.solve_continuous_lyapunov(a.T, -np.array(case["Qn"])).tolist(),
+        "Xdn": sl.solve_discrete_lyapunov(ad.T, np.array(case["Qn"])).tolist(),
         "eig": [[float(z.real), float(z.imag)] for z in ev],
     })
 print(json.dumps(out))
@@ -219,7 +222,8 @@ fn test_matrix(n: usize) -> DMatrix<f64> {
 
 /// Eigenvalues and the continuous and discrete Lyapunov solutions against scipy
 /// (`numpy.linalg.eigvals`, `scipy.linalg.solve_continuous_lyapunov`,
-/// `solve_discrete_lyapunov`), for sizes 4 to 120 with complex and real eigenvalues.
+/// `solve_discrete_lyapunov`), for sizes 4 to 120 with complex and real eigenvalues, with a
+/// symmetric and a non-symmetric `Q`.
 #[test]
 fn eigenvalues_and_lyapunov_match_scipy() {
     let sizes = [4usize, 17, 60, 120];
@@ -239,12 +243,17 @@ fn eigenvalues_and_lyapunov_match_scipy() {
         let xc = solve_continuous_lyapunov(&a, &q).unwrap();
         let xd = solve_discrete_lyapunov(&(&a / scale), &q).unwrap();
         let eig = eigenvalues(&a).unwrap();
-        cases.push(serde_json::json!({"A": rows(&a), "Q": rows(&q), "scale": scale}));
-        ours.push((a, xc, xd, eig));
+        let qn = DMatrix::from_fn(n, n, |i, j| ((3 * i + j) as f64 * 0.21).cos());
+        let xcn = solve_continuous_lyapunov(&a, &qn).unwrap();
+        let xdn = solve_discrete_lyapunov(&(&a / scale), &qn).unwrap();
+        cases.push(
+            serde_json::json!({"A": rows(&a), "Q": rows(&q), "Qn": rows(&qn), "scale": scale}),
+        );
+        ours.push((a, xc, xd, eig, xcn, xdn));
     }
     let Some(py) = python() else { return };
     let theirs = run_python(&py, SCIPY_LYAPUNOV, &Value::from(cases).to_string());
-    for (k, (a, xc, xd, eig)) in ours.iter().enumerate() {
+    for (k, (a, xc, xd, eig, xcn, xdn)) in ours.iter().enumerate() {
         let n = a.nrows();
         let rel = |x: &DMatrix<f64>, r: &DMatrix<f64>| (x - r).norm() / r.norm();
         let (rc, rd) = (matrix(&theirs[k]["Xc"]), matrix(&theirs[k]["Xd"]));
@@ -255,6 +264,17 @@ fn eigenvalues_and_lyapunov_match_scipy() {
             rel(xc, &rc)
         );
         assert!(rel(xd, &rd) < 1e-10, "n = {n}: discrete {:e}", rel(xd, &rd));
+        let (rcn, rdn) = (matrix(&theirs[k]["Xcn"]), matrix(&theirs[k]["Xdn"]));
+        assert!(
+            rel(xcn, &rcn) < 1e-10,
+            "n = {n}: continuous, Q not symmetric {:e}",
+            rel(xcn, &rcn)
+        );
+        assert!(
+            rel(xdn, &rdn) < 1e-10,
+            "n = {n}: discrete, Q not symmetric {:e}",
+            rel(xdn, &rdn)
+        );
         let reference: Vec<Complex<f64>> = theirs[k]["eig"]
             .as_array()
             .unwrap()
