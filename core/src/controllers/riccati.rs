@@ -58,6 +58,7 @@
 
 use nalgebra::{Complex, DMatrix};
 
+use crate::analysis::lyapunov::{solve_continuous_lyapunov, solve_discrete_lyapunov};
 use crate::error::{Error, Result};
 
 /// Options of the Riccati solvers.
@@ -590,14 +591,18 @@ fn closed_loop(kind: Kind, p: &Prepared, x: &DMatrix<f64>) -> Option<DMatrix<f64
 
 /// Eigenvalues sorted by real part, then imaginary part.
 pub(crate) fn sorted_eigenvalues(m: &DMatrix<f64>) -> Vec<Complex<f64>> {
-    let mut ev: Vec<Complex<f64>> = m.complex_eigenvalues().iter().copied().collect();
+    // Our real Schur form (faer's blocked Hessenberg reduction from 48 states), nalgebra's
+    // if it refuses.
+    let mut ev: Vec<Complex<f64>> = crate::analysis::schur::eigenvalues(m)
+        .unwrap_or_else(|_| m.complex_eigenvalues().iter().copied().collect());
     ev.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
     ev
 }
 
 /// One Newton step (Kleinman for the CARE, Hewer for the DARE) from `x` with residual `res`:
 /// the correction `Δ` solves the Lyapunov equation `A_cᵀ Δ + Δ A_c + res = 0` (continuous)
-/// or the Stein equation `Δ = A_cᵀ Δ A_c + res` (discrete) for the closed loop `A_c` of `x`,
+/// or the Stein equation `Δ = A_cᵀ Δ A_c + res` (discrete) for the closed loop `A_c` of `x`
+/// by Bartels-Stewart, or, should that refuse,
 /// which is the doubling iteration with `G = 0` (the squared Smith method); then
 /// `res(x + Δ) = O(|Δ|²)`.
 fn newton_step(
@@ -608,8 +613,19 @@ fn newton_step(
     opts: &RiccatiOptions,
 ) -> Option<DMatrix<f64>> {
     let nx = p.a.nrows();
+    let a_c = closed_loop(kind, p, x)?;
+    // Bartels-Stewart on the closed loop's real Schur form (analysis::lyapunov, residual
+    // checked there); the doubling iteration with G = 0 if it refuses.
+    let solved = match kind {
+        Kind::Continuous => solve_continuous_lyapunov(&a_c, res),
+        Kind::Discrete => solve_discrete_lyapunov(&a_c, res),
+    };
+    if let Ok(mut delta) = solved {
+        symmetrize(&mut delta);
+        return Some(x + delta);
+    }
     let lin = Prepared {
-        a: closed_loop(kind, p, x)?,
+        a: a_c,
         g: DMatrix::zeros(nx, nx),
         q: res.clone(),
         q_kernel: DMatrix::zeros(nx, 0),
