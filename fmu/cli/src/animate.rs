@@ -261,6 +261,45 @@ pub fn run(args: &AnimateArgs) -> anyhow::Result<()> {
 mod tests {
     use super::*;
 
+    /// A recorded CSV's columns are found by the plant's state names: exactly, else by the one
+    /// column ending in `.<name>`, or under `--component`; several candidates or none are
+    /// errors naming the columns, and the trajectory interpolates the rows.
+    #[test]
+    fn recorded_state_reads_the_plants_columns() {
+        let plant =
+            RigidBodyPlant::from_urdf_str(include_str!("../../../examples/urdf/Acrobot.urdf"))
+                .unwrap();
+        let file = std::path::Path::new("run.csv");
+        let one = CsvTable::parse(
+            "time,A.shoulder,A.elbow,A.shoulder_dot,A.elbow_dot,C.elbow_torque\n0,1,2,3,4,5\n1,3,4,5,6,7\n",
+            "run.csv",
+        )
+        .unwrap();
+        let tr = recorded_state(&plant, &one, None, file).unwrap();
+        assert_eq!(tr.eval(0.5), [2.0, 3.0, 4.0, 5.0]);
+        let two = CsvTable::parse(
+            "time,A.shoulder,A.elbow,A.shoulder_dot,A.elbow_dot,B.shoulder,B.elbow,B.shoulder_dot,B.elbow_dot\n0,1,2,3,4,9,9,9,9\n1,1,2,3,4,9,9,9,9\n",
+            "run.csv",
+        )
+        .unwrap();
+        let e = recorded_state(&plant, &two, None, file)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("several columns end in '.shoulder' (A.shoulder, B.shoulder)"),
+            "{e}"
+        );
+        let tr = recorded_state(&plant, &two, Some("B"), file).unwrap();
+        assert_eq!(tr.eval(0.0), [9.0; 4]);
+        let e = recorded_state(&plant, &two, Some("C"), file)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("no column for the state 'shoulder' of Acrobot in component C"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn animate_cli_writes_a_urdf_movie() {
         let dir = std::env::temp_dir().join(format!("drake_cli_animate_{}", std::process::id()));
