@@ -1247,9 +1247,9 @@ pub unsafe fn get_output_derivatives<E: Exported>(
     unsafe { with::<E>(c, Call3::GetOutputDerivatives, |_| Ok(Status::Ok)) }
 }
 
-/// `fmi3DoStep`: runs the step ([`Instance::do_step3`]: without a pause, the same step as
+/// `fmi3DoStep`: runs the step (`Instance::do_step3`: without a pause, the same step as
 /// `fmi2DoStep`); with an intermediate-update callback, calls it after each integrator step
-/// ([`intermediate_updates`]). The output arguments report how the step ended.
+/// (`intermediate_updates`). The output arguments report how the step ended.
 ///
 /// # Safety
 /// Standard pointer contract; the importer does not free the instance inside the callback.

@@ -3,7 +3,7 @@
 //!
 //! - FMI 2.0 (`fmi2DoStep`): events are handled inside the step; a stop is `Discard`.
 //! - FMI 3.0 (`fmi3DoStep`): the same step, by the same code (`advance_step`), when nothing
-//!   pauses it ([`Instance::do_step3`]); or, when the importer uses Event Mode and allows early
+//!   pauses it (`Instance::do_step3`); or, when the importer uses Event Mode and allows early
 //!   return, the step pauses at the first event instant (a guard crossing located to the
 //!   event tolerance, a sample hit, an input change that fires a guard) and returns there
 //!   with `eventHandlingNeeded`; the importer runs the event passes in Event Mode
@@ -170,10 +170,10 @@ impl<S: System + 'static> Instance<S> {
         }
     }
 
-    /// `fmi3DoStep(tc, h)`: when nothing pauses the step ([`step_pause`](Self::step_pause)
+    /// `fmi3DoStep(tc, h)`: when nothing pauses the step (`step_pause`
     /// is none: no intermediate-update callback, and no Event Mode with early return or
-    /// clocks) it is FMI 2.0's step ([`advance_step`](Self::advance_step)) with FMI 3.0's
-    /// outputs; otherwise the resumable step ([`begin_step`](Self::begin_step),
+    /// clocks) it is FMI 2.0's step (`advance_step`) with FMI 3.0's
+    /// outputs; otherwise the resumable step (`begin_step`,
     /// [`continue_step`](Self::continue_step)). Both advance the simulator the same way
     /// (`advance_to` is `advance_until` with no pause).
     pub fn do_step3(&mut self, tc: f64, h: f64) -> Outcome<StepProgress> {
@@ -237,7 +237,7 @@ impl<S: System + 'static> Instance<S> {
         Ok(())
     }
 
-    /// Runs the FMI 3.0 step started by [`begin_step`](Self::begin_step) until its end, an
+    /// Runs the FMI 3.0 step started by `begin_step` until its end, an
     /// event instant (Event Mode with early return), a stop, or an accepted integrator step
     /// (with an intermediate-update callback).
     pub fn continue_step(&mut self) -> Outcome<StepProgress> {
