@@ -22,14 +22,7 @@ mod support;
 use std::path::Path;
 
 use serde_json::Value;
-use support::{drake, export, fmu, python, run_python, scratch, Table};
-
-/// Runs `drake args`, which must succeed, and parses its JSON.
-fn json(args: &[&str]) -> Value {
-    let (ok, out, err) = drake(args);
-    assert!(ok, "drake {}:\n{out}\n{err}", args.join(" "));
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("drake {}: {e}\n{out}", args.join(" ")))
-}
+use support::{drake, drake_json, export, fmu, python, run_python, scratch, Table};
 
 /// Runs `drake args`, which must fail; returns its message.
 fn failure(args: &[&str]) -> String {
@@ -86,12 +79,12 @@ fn every_command_on_the_exported_cubic_in_both_fmi_versions() {
         let f = export(&out, &["SimpleCT", "--fmi-version", version]);
         let f = path(&f);
         for (guess, root) in [("-0.8", -1.0), ("0.2", 0.0), ("1.4", 1.0)] {
-            let fp = json(&["fixed-point", f, "--guess", &format!("x={guess}")]);
+            let fp = drake_json(&["fixed-point", f, "--guess", &format!("x={guess}")]);
             close(state(&fp, "x", "x"), root, 1e-9, "cubic fixed point");
             assert!(num(&fp["residual"]) <= 1e-10);
         }
         // A = -1 + 3 x^2 = 2 at x = 1, through the FMU's directional derivatives.
-        let lin = json(&["linearize", f, "--at", "x=1", "--method", "exact"]);
+        let lin = drake_json(&["linearize", f, "--at", "x=1", "--method", "exact"]);
         assert_eq!(lin["method"], "exact", "FMI {version}");
         assert_eq!(lin["states"], serde_json::json!(["x"]));
         close(matrix(&lin["A"])[0][0], 2.0, 1e-8, "A of the cubic at 1");
@@ -99,15 +92,15 @@ fn every_command_on_the_exported_cubic_in_both_fmi_versions() {
             lin["held_states"],
             serde_json::json!(["timeEventDefined", "nextEventTime"])
         );
-        let st = json(&["stability", f, "--at", "x=0"]);
+        let st = drake_json(&["stability", f, "--at", "x=0"]);
         assert_eq!(st["verdict"], "asymptotically_stable");
         close(num(&st["eigenvalues"][0][0]), -1.0, 1e-8, "eigenvalue at 0");
         // -2 P = -1.
         close(matrix(&st["P"])[0][0], 0.5, 1e-8, "Lyapunov P at 0");
-        let st = json(&["stability", f, "--at", "x=1"]);
+        let st = drake_json(&["stability", f, "--at", "x=1"]);
         assert_eq!(st["verdict"], "unstable");
         let png = out.join("roa.png");
-        let roa = json(&["roa", f, "--at", "x=0", "--plot", path(&png)]);
+        let roa = drake_json(&["roa", f, "--at", "x=0", "--plot", path(&png)]);
         assert_eq!(roa["from_taylor"], true);
         // V = P x^2 < level: |x| < sqrt(level / P), the true region |x| < 1 to 1e-3.
         let p = matrix(&roa["P"])[0][0];
@@ -127,7 +120,7 @@ fn linearize_the_exported_pendulum_with_a_parameter() {
     let (m, l, b, g) = (1.0, 1.0, 0.1, 9.81);
     let theta: f64 = 2.5;
     for method in ["exact", "ridders"] {
-        let lin = json(&[
+        let lin = drake_json(&[
             "linearize",
             f,
             "--param",
@@ -157,7 +150,7 @@ fn linearize_the_exported_pendulum_with_a_parameter() {
         close(bm[1][0], 1.0 / ml2, tol, "B[1]");
     }
     // Upright is an equilibrium, checked on request; theta = 1 is not.
-    let lin = json(&[
+    let lin = drake_json(&[
         "linearize",
         f,
         "--at",
@@ -199,7 +192,7 @@ fn limit_cycle_of_the_exported_van_der_pol() {
     let model = support::workspace().join("examples/models/VanDerPol.json");
     let f = export(&dir, &["--polynomial", path(&model)]);
     let png = dir.join("cycle.png");
-    let lc = json(&[
+    let lc = drake_json(&[
         "limit-cycle",
         path(&f),
         "--guess",
@@ -221,7 +214,7 @@ fn limit_cycle_of_the_exported_van_der_pol() {
     // Under a constant input u = 0.3 (the cycle moves around the equilibrium x = u): the
     // period against scipy's with the same input, the plot drawn with the input held.
     let png = dir.join("cycle_u.png");
-    let lc = json(&[
+    let lc = drake_json(&[
         "limit-cycle",
         path(&f),
         "--input",
@@ -234,7 +227,7 @@ fn limit_cycle_of_the_exported_van_der_pol() {
     assert_eq!(lc["stable"], true);
     assert!(is_png(&png));
     // The funnel's nominal under the same input.
-    let fun = json(&[
+    let fun = drake_json(&[
         "funnel",
         path(&f),
         "--input",
@@ -305,9 +298,9 @@ fn every_command_on_the_c_cubic() {
     let f = fmu("Cubic");
     let f = path(&f);
     // -x + x^3 + u = 0 at x = 0.5 for u = 0.375.
-    let fp = json(&["fixed-point", f, "--input", "u=0.375", "--guess", "x=0.4"]);
+    let fp = drake_json(&["fixed-point", f, "--input", "u=0.375", "--guess", "x=0.4"]);
     close(state(&fp, "x", "x"), 0.5, 1e-9, "fixed point with an input");
-    let fp = json(&[
+    let fp = drake_json(&[
         "fixed-point",
         f,
         "--hold",
@@ -319,7 +312,7 @@ fn every_command_on_the_c_cubic() {
     ]);
     close(num(&fp["u"][0]), 0.375, 1e-9, "input solved for");
     close(state(&fp, "x", "x"), 0.5, 0.0, "held state");
-    let lin = json(&[
+    let lin = drake_json(&[
         "linearize",
         f,
         "--input",
@@ -335,7 +328,7 @@ fn every_command_on_the_c_cubic() {
         close(matrix(&lin[key])[0][0], value, 1e-14, key);
     }
     close(num(&lin["residual"]), 0.0, 1e-14, "equilibrium residual");
-    let st = json(&["stability", f, "--param", "a=4", "--at", "x=2"]);
+    let st = drake_json(&["stability", f, "--param", "a=4", "--at", "x=2"]);
     assert_eq!(st["verdict"], "unstable");
     close(
         num(&st["eigenvalues"][0][0]),
@@ -346,7 +339,7 @@ fn every_command_on_the_c_cubic() {
     // Without --at, the fixed point nearest the initial state x = 0.5 is 0.
     let dir = scratch("analysis-c-cubic");
     let png = dir.join("roa.png");
-    let roa = json(&["roa", f, "--param", "a=4", "--plot", path(&png)]);
+    let roa = drake_json(&["roa", f, "--param", "a=4", "--plot", path(&png)]);
     close(num(&roa["x0"][0]), 0.0, 1e-9, "fixed point of the region");
     let p = matrix(&roa["P"])[0][0];
     close(
@@ -395,14 +388,14 @@ fn a_missing_blas_library_is_an_error_not_a_crash() {
 fn every_command_on_the_c_van_der_pol() {
     let f = fmu("VanDerPol");
     let f = path(&f);
-    let fp = json(&["fixed-point", f, "--guess", "x=0.3,v=-0.2"]);
+    let fp = drake_json(&["fixed-point", f, "--guess", "x=0.3,v=-0.2"]);
     close(
         state(&fp, "x", "x").abs() + state(&fp, "x", "v").abs(),
         0.0,
         1e-9,
         "origin",
     );
-    let lc = json(&["limit-cycle", f, "--guess", "x=2,v=0"]);
+    let lc = drake_json(&["limit-cycle", f, "--guess", "x=2,v=0"]);
     assert_eq!(lc["stable"], true);
     let k = lc["trivial_multiplier"].as_u64().unwrap() as usize;
     close(
@@ -416,11 +409,11 @@ fn every_command_on_the_c_van_der_pol() {
     let rev = ["--param", "s=-1"];
     let mut args = vec!["stability", f, "--at", "x=0,v=0"];
     args.extend(rev);
-    let st = json(&args);
+    let st = drake_json(&args);
     assert_eq!(st["verdict"], "asymptotically_stable");
     let mut args = vec!["roa", f, "--at", "x=0,v=0"];
     args.extend(rev);
-    let roa = json(&args);
+    let roa = drake_json(&args);
     assert_eq!(roa["from_taylor"], true);
     // The native reversed Van der Pol is polynomial: its certificate is exact; the FMU's
     // Taylor approximation by differences gives the same level.
@@ -447,7 +440,7 @@ fn every_command_on_the_c_van_der_pol() {
     let radius0 = (level / eig_max).sqrt();
     let mut args = vec!["roa", f, "--at", "x=0,v=0", "--degree", "6"];
     args.extend(rev);
-    let searched = json(&args);
+    let searched = drake_json(&args);
     let radius = num(&searched["inscribed_radius"]);
     assert!(
         radius > 1.1 * radius0 && radius < 2.0,
@@ -565,7 +558,7 @@ fn hybrid_cycle_of_the_c_kicked_ball() {
     let v_star = c / (1.0 - e);
     let dir = scratch("analysis-ball");
     let png = dir.join("ball.png");
-    let lc = json(&[
+    let lc = drake_json(&[
         "limit-cycle",
         f,
         "--guess",
@@ -679,7 +672,7 @@ fn funnel_of_the_c_van_der_pol() {
     let f = fmu("VanDerPol");
     let dir = scratch("analysis-funnel");
     let png = dir.join("tube.png");
-    let fun = json(&[
+    let fun = drake_json(&[
         "funnel",
         path(&f),
         "--from",
@@ -762,12 +755,12 @@ fn fmi3_c_state_space_by_element_names() {
     let p = ["--param", "A[3]=-3", "--input", "u[1]=0.5"];
     let mut args = vec!["fixed-point", f];
     args.extend(p);
-    let fp = json(&args);
+    let fp = drake_json(&args);
     close(state(&fp, "x", "x[1]"), 0.5 / 3.0, 1e-10, "x[1] = u[1] / 3");
     close(state(&fp, "x", "x[2]"), 0.0, 1e-10, "x[2]");
     let mut args = vec!["stability", f, "--at", "x[1]=0.1,x[2]=-0.2"];
     args.extend(p);
-    let st = json(&args);
+    let st = drake_json(&args);
     let lin = &st["linearization"];
     assert_eq!(lin["method"], "ridders");
     assert_eq!(lin["inputs"], serde_json::json!(["u[1]", "u[2]"]));

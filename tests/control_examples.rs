@@ -36,25 +36,13 @@ use drake_core::{simulate, SimulationOptions, System, Trajectory};
 use drake_examples::control::cart_pole_problem;
 use drake_examples::swing_up::{acrobot_plant, acrobot_swing_up, acrobot_upright_lqr, wrap_to};
 use serde_json::Value;
-use support::{drake, export, path_str, python, run_python, scratch, workspace, Table};
-
-fn json(args: &[&str]) -> Value {
-    let (ok, out, err) = drake(args);
-    assert!(ok, "drake {}:\n{out}\n{err}", args.join(" "));
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
-}
+use support::{
+    drake, drake_json, export, path_str, python, run_python, scratch, validated_by_fmpy, workspace,
+    Table,
+};
 
 fn urdf(name: &str) -> String {
     path_str(&workspace().join(format!("examples/urdf/{name}.urdf"))).to_string()
-}
-
-fn validated_by_fmpy(py: &Path, fmu: &Path) {
-    let out = run_python(
-        py,
-        "import sys\nfrom fmpy.validation import validate_fmu\nprint(repr(validate_fmu(sys.argv[1])))",
-        &[path_str(fmu)],
-    );
-    assert_eq!(out.trim(), "[]", "fmpy validation of {}", fmu.display());
 }
 
 /// `drake compose feedback plant controller --start ...` into `dir/name.ssp`.
@@ -257,7 +245,7 @@ fn acrobot_balanced_by_lqr_with_input_limits() {
     let d = scratch("control_acrobot_lqr");
     let plant = export(&d, &[&urdf("Acrobot")]);
     let c = d.join("AcrobotLqr.fmu");
-    let r = json(&[
+    let r = drake_json(&[
         "lqr",
         path_str(&plant),
         "--at",
@@ -433,7 +421,7 @@ fn cart_pole_swung_up_by_collocation_and_tvlqr() {
     let plant = export(&d, &[&urdf("CartPole")]);
     let c = d.join("CartPoleTvlqr.fmu");
     let plan_csv = d.join("plan.csv");
-    let r = json(&[
+    let r = drake_json(&[
         "trajopt",
         path_str(&plant),
         "--from",

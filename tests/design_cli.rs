@@ -31,15 +31,9 @@ use drake_core::{Frame, System, Trajectory};
 use drake_fmu::import::{Fmu, FmuSystem, FmuSystemOptions, Interface};
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
-use support::{drake, fmu, python, run_python, scratch, Table};
+use support::{drake, drake_json, fmu, python, run_python, scratch, validated_by_fmpy, Table};
 
 const PI: &str = "3.141592653589793";
-
-fn json(args: &[&str]) -> Value {
-    let (ok, out, err) = drake(args);
-    assert!(ok, "drake {}:\n{out}\n{err}", args.join(" "));
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("drake {}: {e}\n{out}", args.join(" ")))
-}
 
 fn flat(v: &Value) -> Vec<f64> {
     match v {
@@ -74,22 +68,12 @@ fn assert_close(what: &str, ours: &[f64], theirs: &[f64], rel: f64) {
     }
 }
 
-/// fmpy's validation of `fmu` reports no problem.
-fn validated_by_fmpy(py: &Path, fmu: &Path) {
-    let out = run_python(
-        py,
-        "import sys\nfrom fmpy.validation import validate_fmu\nprint(repr(validate_fmu(sys.argv[1])))",
-        &[fmu.to_str().unwrap()],
-    );
-    assert_eq!(out.trim(), "[]", "fmpy validation of {}", fmu.display());
-}
-
 #[test]
 fn lqr_designs_for_a_c_plant_fmu_and_its_exported_controller_balances_it() {
     let d = scratch("design_lqr");
     let plant = fmu("CPendulum");
     let c = d.join("PendulumLqr.fmu");
-    let r = json(&[
+    let r = drake_json(&[
         "lqr",
         plant.to_str().unwrap(),
         "--at",
@@ -194,7 +178,7 @@ fn lqr_designs_for_an_exported_fmu() {
     assert!(ok, "export:\n{out}\n{err}");
     let plant = d.join("Pendulum.fmu");
     let c = d.join("PendulumLqr.fmu");
-    let r = json(&[
+    let r = drake_json(&[
         "lqr",
         plant.to_str().unwrap(),
         "--at",
@@ -240,7 +224,7 @@ fn lqr_discrete_matches_python_control_on_the_zero_order_hold_model() {
     let d = scratch("design_dlqr");
     let plant = fmu("CPendulum");
     let c = d.join("PendulumDlqr.fmu");
-    let r = json(&[
+    let r = drake_json(&[
         "lqr",
         plant.to_str().unwrap(),
         "--at",
@@ -279,9 +263,9 @@ fn kalman_designs_for_an_exported_fmu_and_its_estimator_runs_in_fmpy() {
     assert!(ok, "export:\n{out}\n{err}");
     let plant = d.join("Pendulum.fmu");
     let at = format!("state.theta={PI}");
-    let lin = json(&["linearize", plant.to_str().unwrap(), "--at", &at]);
+    let lin = drake_json(&["linearize", plant.to_str().unwrap(), "--at", &at]);
     let e = d.join("PendulumKalman.fmu");
-    let r = json(&[
+    let r = drake_json(&[
         "kalman",
         plant.to_str().unwrap(),
         "--at",
@@ -335,7 +319,7 @@ fn kalman_designs_for_a_c_plant_fmu() {
     let d = scratch("design_kalman_c");
     let plant = fmu("CPendulum");
     let e = d.join("CPendulumKalman.fmu");
-    let r = json(&[
+    let r = drake_json(&[
         "kalman",
         plant.to_str().unwrap(),
         "--at",
@@ -466,7 +450,7 @@ print(repr([0.0] + [float((C @ np.linalg.matrix_power(A, k) @ B)[0, 0]) for k in
 "#;
     let want = lists(&run_python(&py, code, &[csv.to_str().unwrap()]));
     let m = d.join("Identified.fmu");
-    let r = json(&[
+    let r = drake_json(&[
         "identify",
         csv.to_str().unwrap(),
         "--inputs",
@@ -547,7 +531,7 @@ fn identify_against(
 ) {
     let m = csv.with_file_name("Identified.fmu");
     let order = order.to_string();
-    let r = json(&[
+    let r = drake_json(&[
         "identify",
         csv.to_str().unwrap(),
         "--inputs",
@@ -632,7 +616,7 @@ fn trajopt_plans_a_swing_up_of_an_exported_fmu() {
     assert!(ok, "export:\n{out}\n{err}");
     let plant = d.join("Pendulum.fmu");
     let csv = d.join("plan.csv");
-    let r = json(&[
+    let r = drake_json(&[
         "trajopt",
         plant.to_str().unwrap(),
         "--from",
@@ -706,7 +690,7 @@ fn trajopt_plans_a_swing_up_of_a_c_plant_fmu() {
     let d = scratch("design_trajopt");
     let plant = fmu("CPendulum");
     let csv = d.join("plan.csv");
-    let r = json(&[
+    let r = drake_json(&[
         "trajopt",
         plant.to_str().unwrap(),
         "--from",
@@ -863,7 +847,7 @@ fn trajopt_exports_the_tvlqr_controller_that_stabilizes_the_plan() {
     let plant = fmu("CPendulum");
     let csv = d.join("plan.csv");
     let c = d.join("PendulumTvlqr.fmu");
-    let r = json(&[
+    let r = drake_json(&[
         "trajopt",
         plant.to_str().unwrap(),
         "--from",
@@ -1066,7 +1050,7 @@ fn trajopt_controller_with_a_malformed_model_file_names_the_field() {
     let d = scratch("design_tvlqr_bad");
     let plant = fmu("CPendulum");
     let c = d.join("Tvlqr.fmu");
-    json(&[
+    drake_json(&[
         "trajopt",
         plant.to_str().unwrap(),
         "--to",

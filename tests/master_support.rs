@@ -290,6 +290,24 @@ pub fn output_text(o: &std::process::Output) -> String {
     )
 }
 
+/// Runs `drake args`, which must succeed, and parses its stdout as JSON (the analysis and
+/// design commands).
+pub fn drake_json(args: &[&str]) -> serde_json::Value {
+    let (ok, out, err) = drake(args);
+    assert!(ok, "drake {}:\n{out}\n{err}", args.join(" "));
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("drake {}: {e}\n{out}", args.join(" ")))
+}
+
+/// fmpy's `validate_fmu` finds no problem in `fmu`.
+pub fn validated_by_fmpy(py: &Path, fmu: &Path) {
+    let out = run_python(
+        py,
+        "import sys\nfrom fmpy.validation import validate_fmu\nprint(repr(validate_fmu(sys.argv[1])))",
+        &[fmu.to_str().unwrap()],
+    );
+    assert_eq!(out.trim(), "[]", "fmpy validation of {}", fmu.display());
+}
+
 /// A path as the `&str` argument of a command.
 pub fn path_str(p: &Path) -> &str {
     p.to_str().unwrap()

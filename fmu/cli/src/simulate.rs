@@ -350,21 +350,25 @@ pub fn format_g16(v: f64) -> String {
     String::from_utf8(s).expect("ASCII digits")
 }
 
+/// Appends the values both number formats write alike, zero as `0` (`-0` too) and the
+/// non-finite ones as `nan`, `inf`, `-inf`; `false` (nothing written) for any other value.
+fn write_special(out: &mut Vec<u8>, v: f64) -> bool {
+    if v == 0.0 {
+        out.push(b'0');
+    } else if v.is_nan() {
+        out.extend_from_slice(b"nan");
+    } else if v.is_infinite() {
+        out.extend_from_slice(if v > 0.0 { b"inf" } else { b"-inf" });
+    } else {
+        return false;
+    }
+    true
+}
+
 /// Appends `v` as `%.16g` (as fmpy writes it) to `out`, allocating nothing beyond `out`.
 pub fn write_g16(out: &mut Vec<u8>, v: f64) {
     use std::io::Write as _;
-    if v == 0.0 {
-        out.push(b'0');
-        return;
-    }
-    if !v.is_finite() {
-        out.extend_from_slice(if v.is_nan() {
-            b"nan"
-        } else if v > 0.0 {
-            b"inf"
-        } else {
-            b"-inf"
-        });
+    if write_special(out, v) {
         return;
     }
     // Trailing zeros of a fraction go, then a trailing point.
@@ -407,18 +411,7 @@ pub fn write_g16(out: &mut Vec<u8>, v: f64) {
 /// CSV of `drake simulate` so gives back every value bit for bit (fmpy's `%.16g` keeps 16
 /// digits and does not), and formats ten times faster than `%.16g`'s exact rounding.
 pub fn write_number(out: &mut Vec<u8>, v: f64) {
-    if v == 0.0 {
-        out.push(b'0');
-        return;
-    }
-    if !v.is_finite() {
-        out.extend_from_slice(if v.is_nan() {
-            b"nan"
-        } else if v > 0.0 {
-            b"inf"
-        } else {
-            b"-inf"
-        });
+    if write_special(out, v) {
         return;
     }
     let mut b = zmij::Buffer::new();
