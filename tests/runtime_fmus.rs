@@ -844,6 +844,21 @@ fn installed_binary_exports_without_a_toolchain() {
         "MassSpringDamper",
         "SaturatedPlant_feedback_Controller",
     ] {
+        // The library is stored (every master unzips it before loading: inflating it was
+        // most of a load), the description and resources deflated.
+        let mut z = zip::ZipArchive::new(std::fs::File::open(f(m)).unwrap()).unwrap();
+        let mut libraries = 0;
+        for i in 0..z.len() {
+            let e = z.by_index(i).unwrap();
+            let want = if e.name().starts_with("binaries/") {
+                libraries += 1;
+                zip::CompressionMethod::Stored
+            } else {
+                zip::CompressionMethod::Deflated
+            };
+            assert_eq!(e.compression(), want, "{m}: {}", e.name());
+        }
+        assert_eq!(libraries, 1, "{m}");
         let csv = dir.join(format!("{m}.csv"));
         let (ok, err) = bare(&[
             "simulate",

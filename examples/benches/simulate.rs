@@ -116,7 +116,7 @@ fn dopri_hand<const N: usize>(
         (0.01 / der12).powf(0.2)
     };
     h = (100.0 * h).min(h1);
-    let (mut facold, mut rejected, mut steps) = (1e-4f64, false, 0u64);
+    let (mut ln_facold, mut rejected, mut steps) = (1e-4f64.ln(), false, 0u64);
     loop {
         let mut last = false;
         let mut hh = h;
@@ -151,14 +151,16 @@ fn dopri_hand<const N: usize>(
             err += (e / s).powi(2);
         }
         let err = (err / N as f64).sqrt();
-        let fac11 = err.powf(0.17);
+        // The PI controller in logarithms, as core's Dormand-Prince computes it (one ln and
+        // one exp per step), so that the ratio measures the simulator's overhead only.
+        let ln_err = err.ln();
         if err <= 1.0 {
-            let fac = (fac11 / facold.powf(0.04) / 0.9).clamp(0.1, 5.0);
+            let fac = ((0.17 * ln_err - 0.04 * ln_facold).exp() / 0.9).clamp(0.1, 5.0);
             let mut hnew = hh / fac;
             if rejected {
                 hnew = hnew.min(hh);
             }
-            facold = err.max(1e-4);
+            ln_facold = if err >= 1e-4 { ln_err } else { 1e-4f64.ln() };
             rejected = false;
             steps += 1;
             x = xn;
@@ -169,7 +171,7 @@ fn dopri_hand<const N: usize>(
             }
             h = hnew;
         } else {
-            h = hh / (fac11 / 0.9).min(5.0);
+            h = hh / ((0.17 * ln_err).exp() / 0.9).min(5.0);
             rejected = true;
         }
     }

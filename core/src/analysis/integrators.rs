@@ -7,7 +7,7 @@
 use super::options::{Integrator, SimulationOptions, Stats};
 use super::workspace::{
     check_finite, deriv, err_norm, initial_step, name_state, Accepted, Buf, SdirkWork, Stages,
-    Workspace,
+    Workspace, FACOLD0,
 };
 use crate::error::Result;
 use crate::framework::System;
@@ -222,11 +222,20 @@ fn dopri5_with<S: System + ?Sized, B: Buf, X: Buf>(
             ws.reject_step(h * 0.1, stats);
             continue;
         }
-        let fac11 = err.powf(expo1);
+        // Hairer's PI controller, fac11 = err^expo1 and fac = fac11 / facold^beta / safe, in
+        // logarithms: one ln and one exp per step instead of two powf (ln 0 = -inf gives
+        // fac11 = 0, as powf does).
+        let ln_err = err.ln();
         if err <= 1.0 {
-            let fac = (fac11 / ws.facold.powf(beta) / safe).clamp(facc2, facc1);
+            let fac = ((expo1 * ln_err - beta * ws.ln_facold).exp() / safe).clamp(facc2, facc1);
             let hnew = h / fac;
-            ws.facold = err.max(1e-4);
+            if err >= FACOLD0 {
+                ws.facold = err;
+                ws.ln_facold = ln_err;
+            } else {
+                ws.facold = FACOLD0;
+                ws.ln_facold = FACOLD0.ln();
+            }
             if ws.need_dense {
                 // Dense output (Hairer's contd5), converted to monomials in theta.
                 for i in 0..nc {
@@ -256,6 +265,7 @@ fn dopri5_with<S: System + ?Sized, B: Buf, X: Buf>(
             ws.f1_valid = true;
             return Ok(Accepted { t1 });
         }
+        let fac11 = (expo1 * ln_err).exp();
         ws.reject_step(h / (fac11 / safe).min(facc1), stats);
     }
 }

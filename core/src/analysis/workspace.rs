@@ -38,6 +38,9 @@ pub(crate) struct Workspace {
     /// not, Dormand-Prince skips computing them.
     pub(super) need_dense: bool,
     pub(super) facold: f64,
+    /// `ln(facold)`, kept beside it so that the PI controller takes one `ln` and one `exp`
+    /// per step instead of two `powf` (derived: not part of [`IntegratorMemory`]).
+    pub(super) ln_facold: f64,
     pub(super) last_rejected: bool,
     pub(super) sdirk: Option<Box<SdirkWork>>,
 }
@@ -66,6 +69,9 @@ pub struct IntegratorMemory {
     /// The derivative at the current point (`nc` elements).
     pub f0: Vec<f64>,
 }
+
+/// The PI controller's previous error before any step (and its floor).
+pub(super) const FACOLD0: f64 = 1e-4;
 
 /// The end of an accepted step.
 pub(crate) struct Accepted {
@@ -100,7 +106,8 @@ impl Workspace {
             need_dense,
             k853: Vec::new(),
             stages: None,
-            facold: 1e-4,
+            facold: FACOLD0,
+            ln_facold: FACOLD0.ln(),
             last_rejected: false,
             sdirk,
         };
@@ -147,6 +154,7 @@ impl Workspace {
     pub fn restore_memory(&mut self, m: &IntegratorMemory) {
         self.h = m.h;
         self.facold = m.facold;
+        self.ln_facold = m.facold.ln();
         self.last_rejected = m.last_rejected;
         self.f0_valid = m.f0_valid;
         self.k[..self.nc].copy_from_slice(&m.f0);
@@ -157,7 +165,8 @@ impl Workspace {
     /// (the buffers are kept).
     pub fn forget(&mut self) {
         self.h = 0.0;
-        self.facold = 1e-4;
+        self.facold = FACOLD0;
+        self.ln_facold = FACOLD0.ln();
         self.last_rejected = false;
         self.invalidate();
     }

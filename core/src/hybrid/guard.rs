@@ -30,7 +30,19 @@ type GuardFn = dyn Fn(f64, &[f64], &[f64]) -> f64;
 pub struct Guard(Node);
 
 enum Node {
-    Fn { label: String, f: Box<GuardFn> },
+    Fn {
+        label: String,
+        f: Box<GuardFn>,
+    },
+    /// `x[i] - c` (`above`: `c - x[i]`), evaluated without a call through a box: the common
+    /// guards of the examples (a ball's height, a joint's limit). An index past the mode's
+    /// state gives NaN, which the simulator reports as the model's error.
+    State {
+        label: String,
+        i: usize,
+        c: f64,
+        above: bool,
+    },
     And(Vec<Guard>),
     Or(Vec<Guard>),
     Not(Box<Guard>),
@@ -47,12 +59,22 @@ impl Guard {
 
     /// `x[i] - c`: triggers when state element `i` of the mode falls to `c` or below.
     pub fn state_below(i: usize, c: f64) -> Guard {
-        Guard::new(move |_, x, _| x[i] - c).labeled(format!("x[{i}] - {c}"))
+        Guard(Node::State {
+            label: format!("x[{i}] - {c}"),
+            i,
+            c,
+            above: false,
+        })
     }
 
     /// `c - x[i]`: triggers when state element `i` of the mode rises to `c` or above.
     pub fn state_above(i: usize, c: f64) -> Guard {
-        Guard::new(move |_, x, _| c - x[i]).labeled(format!("{c} - x[{i}]"))
+        Guard(Node::State {
+            label: format!("{c} - x[{i}]"),
+            i,
+            c,
+            above: true,
+        })
     }
 
     /// `t_c - t`: triggers when time reaches `t_c`.
@@ -63,7 +85,7 @@ impl Guard {
     /// Gives a plain guard a label (used in descriptions and error messages); combinations
     /// keep the labels of their parts and ignore this.
     pub fn labeled(mut self, label: impl Into<String>) -> Guard {
-        if let Node::Fn { label: l, .. } = &mut self.0 {
+        if let Node::Fn { label: l, .. } | Node::State { label: l, .. } = &mut self.0 {
             *l = label.into();
         }
         self
@@ -108,17 +130,37 @@ impl Guard {
     #[inline]
     pub fn eval(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
         match &self.0 {
-            Node::Fn { f, .. } => f(t, x, u),
             Node::And(p) => p
                 .iter()
-                .map(|g| g.eval(t, x, u))
+                .map(|g| g.eval_part(t, x, u))
                 .fold(f64::NEG_INFINITY, f64::max),
             Node::Or(p) => p
                 .iter()
-                .map(|g| g.eval(t, x, u))
+                .map(|g| g.eval_part(t, x, u))
                 .fold(f64::INFINITY, f64::min),
-            Node::Not(g) => -g.eval(t, x, u),
+            Node::Not(g) => -g.eval_part(t, x, u),
+            _ => self.eval_part(t, x, u),
         }
+    }
+
+    /// A part of a combination: plain guards inline, combinations through
+    /// [`eval`](Self::eval) (out of line: it recurses).
+    #[inline(always)]
+    fn eval_part(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
+        match &self.0 {
+            Node::Fn { f, .. } => f(t, x, u),
+            &Node::State { i, c, above, .. } => match x.get(i) {
+                Some(&xi) if above => c - xi,
+                Some(&xi) => xi - c,
+                None => f64::NAN,
+            },
+            _ => self.eval_nested(t, x, u),
+        }
+    }
+
+    #[inline(never)]
+    fn eval_nested(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
+        self.eval(t, x, u)
     }
 
     /// Whether the guard holds (`phi(t, x, u) <= 0`).
@@ -129,7 +171,7 @@ impl Guard {
     /// A description of the guard's structure, e.g. `and(x[0] - 1, x[1] - 0)`.
     pub fn describe(&self) -> String {
         match &self.0 {
-            Node::Fn { label, .. } => label.clone(),
+            Node::Fn { label, .. } | Node::State { label, .. } => label.clone(),
             Node::And(p) => format!(
                 "and({})",
                 p.iter()

@@ -255,7 +255,8 @@ pub fn write_fmu(
 }
 
 /// Zips `<out_dir>/<model_name>.fmu`: `modelDescription.xml`, the shared library (without
-/// debug information) at `library_entry`, and the resources folder, if any. The one archive
+/// debug information, stored uncompressed) at `library_entry`, and the resources folder, if
+/// any (deflated). The one archive
 /// writer of FMI 2.0 and FMI 3.0 packaging.
 pub fn write_archive(
     out_dir: &Path,
@@ -278,8 +279,15 @@ pub fn write_archive(
     zip.start_file("modelDescription.xml", opts).map_err(zerr)?;
     zip.write_all(xml.as_bytes()).map_err(io(&fmu))?;
     let so = stripped(library, out_dir)?;
-    zip.start_file(library_entry, opts.unix_permissions(0o755))
-        .map_err(zerr)?;
+    // The library is stored, not deflated: every master unzips it before loading it, and
+    // inflating the runtime's several megabytes was most of a load (fmpy: 30 ms against 6.5
+    // ms stored); the FMU is larger on disk instead (BENCHMARKS.md).
+    zip.start_file(
+        library_entry,
+        opts.compression_method(zip::CompressionMethod::Stored)
+            .unix_permissions(0o755),
+    )
+    .map_err(zerr)?;
     zip.write_all(&so).map_err(io(&fmu))?;
     if let Some(res) = resources.filter(|r| r.is_dir()) {
         let mut stack = vec![res.to_path_buf()];
