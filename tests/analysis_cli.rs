@@ -569,8 +569,17 @@ fn hybrid_cycle_of_the_c_kicked_ball() {
     ]);
     assert!(is_png(&png));
     assert_eq!(lc["section"], serde_json::json!({"event": 0}));
-    close(num(&lc["period"]), 2.0 * v_star / g, 1e-9, "period");
-    close(state(&lc, "x0", "v"), v_star, 1e-9, "launch speed");
+    // The finder stops at a residual |P(x) - x| <= 1e-9 (its default --tolerance); with the
+    // return map's multiplier e that leaves x within 1e-9 / (1 - e) of the fixed point, and
+    // the period (2 v / g) within 2 / g of that.
+    let v_tol = 1e-9 / (1.0 - e);
+    close(
+        num(&lc["period"]),
+        2.0 * v_star / g,
+        2.0 / g * v_tol,
+        "period",
+    );
+    close(state(&lc, "x0", "v"), v_star, v_tol, "launch speed");
     assert_eq!(lc["stable"], true);
     close(num(&lc["spectral_radius"]), e, 1e-6, "multiplier e");
     // The other multiplier is exactly 0 to rounding: the reset puts h on the ground, so the
