@@ -1,7 +1,9 @@
 //! `drake sweep` on the examples' runtime FMUs: every run equals `drake simulate` of the same
 //! parameters, the table is the same for any `--jobs`, a failed run keeps its row and the
-//! others, bad names fail before any run, and a Monte Carlo of LinearGaussian over per-run
-//! seeds has the analytic mean and variance.
+//! others, bad names fail before any run, a Monte Carlo of LinearGaussian over per-run
+//! seeds has the analytic mean and variance, and the runs on reset instances (the default)
+//! equal bit for bit those on a new instance each (`--fresh-instances`; `Model::reprepare`
+//! against `Model::prepare`, FMI 2.0 and 3.0).
 
 #![forbid(unsafe_code)]
 
@@ -17,6 +19,13 @@ use support::{drake_output as drake, output_text as text, path_str as s};
 /// The example `model` exported by `drake export` into `dir`.
 fn example(dir: &Path, model: &str) -> PathBuf {
     let o = drake(&["export", model, "--out-dir", s(dir)]);
+    assert!(o.status.success(), "{}", text(&o));
+    dir.join(format!("{model}.fmu"))
+}
+
+/// The example `model` exported as FMI 3.0 into `dir`.
+fn example3(dir: &Path, model: &str) -> PathBuf {
+    let o = drake(&["export", model, "--fmi-version", "3", "--out-dir", s(dir)]);
     assert!(o.status.success(), "{}", text(&o));
     dir.join(format!("{model}.fmu"))
 }
@@ -236,4 +245,149 @@ fn a_monte_carlo_of_linear_gaussian_has_the_analytic_mean_and_variance() {
         (var - sigma2).abs() < bound,
         "variance {var} vs {sigma2} +- {bound}"
     );
+}
+
+/// Each job resets its instance between runs (the default) or makes a new one per run
+/// (`--fresh-instances`): the tables are equal as text, and the CSV's numbers are in their
+/// shortest round-trip form, so every number is the same bit for bit. The sweeps: the
+/// bouncing ball's coefficient of restitution, the pendulum's damping, and pendulum lengths
+/// where a run in the middle fails (l = 0 divides by zero) and the runs after it, on the same
+/// job, must not see its instance. At 1 and 2 jobs.
+#[test]
+fn runs_on_reset_instances_equal_runs_on_new_instances_bit_for_bit() {
+    let d = scratch("sweep_reuse");
+    let bb = example(&d, "BouncingBall");
+    let pendulum = example(&d, "Pendulum");
+    for (fmu, grid, stop, failed) in [
+        (&bb, "cor=0.5:0.9:25", "3", None),
+        (&pendulum, "b=0:1:12", "3", None),
+        (&pendulum, "l=-1:1:9", "1", Some(4)),
+    ] {
+        let mut tables = Vec::new();
+        for jobs in ["1", "2"] {
+            for fresh in [false, true] {
+                let out = d.join(format!("reuse-{jobs}-{fresh}.csv"));
+                let mut a = vec![
+                    "sweep",
+                    s(fmu),
+                    "--grid",
+                    grid,
+                    "--stop-time",
+                    stop,
+                    "--jobs",
+                    jobs,
+                    "--no-progress",
+                    "-o",
+                    s(&out),
+                ];
+                if fresh {
+                    a.push("--fresh-instances");
+                }
+                let o = drake(&a);
+                assert!(o.status.success(), "{a:?}: {}", text(&o));
+                tables.push((jobs, fresh, rows(&out)));
+            }
+        }
+        let (_, _, (header, body)) = &tables[0];
+        for (jobs, fresh, t) in &tables[1..] {
+            assert_eq!(
+                t.1.len(),
+                body.len(),
+                "{grid}: --jobs {jobs}, fresh {fresh}"
+            );
+            for (a, b) in body.iter().zip(&t.1) {
+                assert_eq!(
+                    a, b,
+                    "{grid}: reused (--jobs 1) vs --jobs {jobs}, fresh {fresh}"
+                );
+            }
+            assert_eq!(&t.0, header);
+        }
+        for row in body {
+            let run: usize = row[0].parse().unwrap();
+            let error = row.last().unwrap();
+            if Some(run) == failed {
+                assert!(error.contains("not finite"), "{grid}: {row:?}");
+            } else {
+                assert_eq!(error, "", "{grid}: run {run} failed");
+                assert!(row[2].parse::<f64>().unwrap().is_finite(), "{row:?}");
+            }
+        }
+        // The runs differ (a sweep of one repeated run would prove nothing).
+        let first: Vec<&String> = body.iter().map(|r| &r[2]).collect();
+        assert!(first.windows(2).any(|w| w[0] != w[1]), "{grid}: {first:?}");
+    }
+}
+
+/// `Model::reprepare` resets the Co-Simulation instance of an earlier run (FMI 2.0's
+/// `fmi2Reset` and FMI 3.0's `fmi3Reset`) for other start values: it says it did, and every
+/// recorded row (time and outputs) equals bit for bit that of a new instance prepared for the
+/// same values. Settings that differ in more than start values, and a Model Exchange run, are
+/// refused (`Ok(false)`).
+#[test]
+fn reprepare_resets_the_instance_and_gives_the_new_instance_results() {
+    use drake_fmu::import::{Interface, StartValue};
+    use drake_fmu::simulation::{Model, Prepared, Settings};
+
+    fn rows(p: &mut Prepared) -> Vec<Vec<u64>> {
+        let mut out = Vec::new();
+        p.master
+            .run(&p.options, &mut |t, y| {
+                out.push(
+                    std::iter::once(t)
+                        .chain(y.iter().copied())
+                        .map(f64::to_bits)
+                        .collect(),
+                );
+                Ok(())
+            })
+            .unwrap();
+        out
+    }
+    let d = scratch("sweep_reprepare");
+    let d3 = d.join("fmi3");
+    std::fs::create_dir_all(&d3).unwrap();
+    let settings = |name: &str, v: f64| Settings {
+        stop_time: Some(3.0),
+        start_values: vec![(name.to_string(), StartValue::Number(v))],
+        ..Settings::default()
+    };
+    for (fmu, name, values) in [
+        (example(&d, "BouncingBall"), "cor", [0.5, 0.9, 0.7]),
+        (example(&d, "Pendulum"), "b", [0.0, 1.0, 0.3]),
+        (example3(&d3, "BouncingBall"), "cor", [0.5, 0.9, 0.7]),
+    ] {
+        let model = Model::open(&fmu).unwrap();
+        let mut reused = model.prepare(&settings(name, values[0])).unwrap();
+        let first = rows(&mut reused);
+        for &v in &values[1..] {
+            let s = settings(name, v);
+            assert!(
+                model.reprepare(&mut reused, &s).unwrap(),
+                "{}: not reset",
+                fmu.display()
+            );
+            let got = rows(&mut reused);
+            let want = rows(&mut model.prepare(&s).unwrap());
+            assert_eq!(got.len(), want.len());
+            for (k, (a, b)) in got.iter().zip(&want).enumerate() {
+                assert_eq!(a, b, "{} {name}={v}: row {k}", fmu.display());
+            }
+            assert_ne!(got, first, "{name}={v} gave the results of the first run");
+        }
+        // Other times: not reusable.
+        let other = Settings {
+            stop_time: Some(2.0),
+            ..settings(name, 0.6)
+        };
+        assert!(!model.reprepare(&mut reused, &other).unwrap());
+        // A Model Exchange run is not reset in place.
+        let me = Settings {
+            interface: Some(Interface::ModelExchange),
+            ..settings(name, 0.6)
+        };
+        let mut p = model.prepare(&me).unwrap();
+        rows(&mut p);
+        assert!(!model.reprepare(&mut p, &me).unwrap());
+    }
 }

@@ -102,7 +102,8 @@ impl Default for Settings {
 }
 
 /// A run ready to go: the master with its units, the names of the result columns (after
-/// `time`) and the options to run it with.
+/// `time`) and the options to run it with. After a run that succeeded it can be made ready
+/// for another run of the same model with other start values by [`Model::reprepare`].
 pub struct Prepared {
     /// The master holding the model's instances.
     pub master: CoSimulation,
@@ -110,6 +111,48 @@ pub struct Prepared {
     pub names: Vec<String>,
     /// The options of [`CoSimulation::run`].
     pub options: MasterOptions,
+    /// What [`Model::reprepare`] checks: the FMU and the settings (start values aside) this
+    /// was prepared for; `None` when it cannot be reset in place.
+    reuse: Option<(Arc<Fmu>, Settings)>,
+}
+
+/// Whether runs with settings `a` and `b` differ in their start values at most (every field
+/// named, so that a new field of [`Settings`] must be thought about here).
+fn same_but_start_values(a: &Settings, b: &Settings) -> bool {
+    let Settings {
+        start_time,
+        stop_time,
+        step_size,
+        start_values: _,
+        inputs,
+        interface,
+        order,
+        loop_solver,
+        step_control,
+        tolerance,
+        record_events,
+        record,
+        log,
+        threads,
+    } = a;
+    let bits = |x: &Option<f64>| x.map(f64::to_bits);
+    bits(start_time) == bits(&b.start_time)
+        && bits(stop_time) == bits(&b.stop_time)
+        && bits(step_size) == bits(&b.step_size)
+        && match (inputs, &b.inputs) {
+            (None, None) => true,
+            (Some(x), Some(y)) => Arc::ptr_eq(x, y),
+            _ => false,
+        }
+        && *interface == b.interface
+        && *order == b.order
+        && *loop_solver == b.loop_solver
+        && bits(step_control) == bits(&b.step_control)
+        && bits(tolerance) == bits(&b.tolerance)
+        && *record_events == b.record_events
+        && *record == b.record
+        && *log == b.log
+        && *threads == b.threads
 }
 
 impl Model {
@@ -193,6 +236,35 @@ impl Model {
             Model::Ssp(s) => prepare_ssp(s, settings),
         }
     }
+
+    /// Makes `prepared` (from [`prepare`](Self::prepare) of this model, whose run succeeded
+    /// or has not started) ready for a run with `settings` without a new instance: the FMU
+    /// is reset (`fmi2Reset` / `fmi3Reset`) and gets `settings`' start values in its
+    /// initialization, the same code a new instance goes through, so the run gives the same
+    /// results bit for bit as one of `prepare(settings)` (as long as the FMU's reset
+    /// restores everything, which the FMI standard asks of it).
+    ///
+    /// `Ok(false)` when `prepared` cannot be reused for `settings`: another model, settings
+    /// that differ in more than start values, a Model Exchange FMU (its `FmuSystem`
+    /// initializes when it is built) or an SSP (its components are not reset); an error when
+    /// the FMU fails to reset. In both cases drop `prepared` and [`prepare`](Self::prepare)
+    /// anew. After a run that failed, do not call this: prepare anew.
+    pub fn reprepare(&self, prepared: &mut Prepared, settings: &Settings) -> Result<bool> {
+        let Some((fmu, base)) = &prepared.reuse else {
+            return Ok(false);
+        };
+        let same_model = matches!(self, Model::Fmu(f) if Arc::ptr_eq(f, fmu));
+        if !same_model || !same_but_start_values(base, settings) {
+            return Ok(false);
+        }
+        // Not reusable again unless the reset succeeds.
+        let reuse = prepared.reuse.take();
+        if !prepared.master.reset_unit(0, &settings.start_values)? {
+            return Ok(false);
+        }
+        prepared.reuse = reuse;
+        Ok(true)
+    }
 }
 
 fn once_per_process(f: &Fmu) -> bool {
@@ -252,7 +324,14 @@ fn prepare_fmu(fmu: &Arc<Fmu>, s: &Settings) -> Result<Prepared> {
     }
     let inst = instance_options(s);
     // One communication-step loop for both interfaces: a Co-Simulation FMU steps itself, a
-    // Model Exchange FMU is a system the core simulator advances inside a unit.
+    // Model Exchange FMU is a system the core simulator advances inside a unit. Only the
+    // Co-Simulation unit sets its start values in the master's initialization (which a
+    // reset unit goes through again); the Model Exchange system initializes when built.
+    let reuse = (interface == Interface::CoSimulation).then(|| {
+        let mut base = s.clone();
+        base.start_values.clear();
+        (fmu.clone(), base)
+    });
     let (unit, names): (Box<dyn Unit>, Vec<String>) = match interface {
         Interface::CoSimulation => {
             let unit = FmuUnit::new(
@@ -302,6 +381,7 @@ fn prepare_fmu(fmu: &Arc<Fmu>, s: &Settings) -> Result<Prepared> {
         master: m,
         names,
         options: master_options(s, t0, tf, h),
+        reuse,
     })
 }
 
@@ -363,6 +443,7 @@ fn prepare_ssp(ssp: &Arc<Ssp>, s: &Settings) -> Result<Prepared> {
         master: m,
         names,
         options: master_options(s, t0, tf, h),
+        reuse: None,
     })
 }
 

@@ -308,6 +308,7 @@ fn sweep_spec(d: &Bound<'_, PyDict>) -> PyResult<Spec> {
         outputs: get(d, "outputs")?.unwrap_or_default(),
         reduce: Reduce::parse(&get::<String>(d, "reduce")?.unwrap_or_else(|| "final".into()))
             .map_err(err)?,
+        fresh_instances: get(d, "fresh_instances")?.unwrap_or(false),
     })
 }
 

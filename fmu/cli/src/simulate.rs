@@ -616,6 +616,7 @@ fn simulate(args: &SimulateArgs) -> anyhow::Result<(Results, Outcome)> {
         mut master,
         names,
         options,
+        ..
     } = model.prepare(&settings)?;
     let keep = args.plot.is_some() || args.output.is_none();
     let rows = (((options.stop_time - options.start_time) / options.step_size).ceil() as usize)

@@ -51,6 +51,11 @@ pub struct SweepArgs {
     /// Parallel runs (0: one per core).
     #[arg(long, short, default_value_t = 0)]
     pub jobs: usize,
+    /// A new FMU instance for every run (by default each job resets its Co-Simulation
+    /// instance between runs, which gives the same results for an FMU whose fmi2Reset /
+    /// fmi3Reset works as the standard asks; use this for one whose reset does not).
+    #[arg(long)]
+    pub fresh_instances: bool,
     /// Every run's settings: the model, times, step, tolerance, fixed --start values
     /// (`drake simulate`'s options; --output names the results table, CSV).
     #[command(flatten)]
@@ -83,6 +88,7 @@ impl SweepArgs {
             seed_parameter: self.seed_parameter.clone(),
             outputs: self.outputs.clone(),
             reduce: Reduce::parse(&self.reduce)?,
+            fresh_instances: self.fresh_instances,
         })
     }
 }

@@ -73,6 +73,14 @@ impl LogState {
         q.push_back(m);
     }
 
+    /// Forgets the messages kept.
+    pub(crate) fn clear(&self) {
+        self.messages
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clear();
+    }
+
     /// The messages kept.
     pub(crate) fn messages(&self) -> Vec<LogMessage> {
         self.messages
@@ -277,7 +285,8 @@ forward! {
     fn exit_initialization_mode(&self) -> Result<()>;
     /// Terminates (once).
     fn terminate(&self) -> Result<()>;
-    /// Resets.
+    /// Resets (`fmi2Reset` / `fmi3Reset`): the instance as just instantiated, its log and
+    /// time included.
     fn reset(&self) -> Result<()>;
     /// Reads Real variables (FMI 3.0: floating-point elements).
     fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> Result<()>;
@@ -595,9 +604,12 @@ impl Instance2 {
         call!(self, "fmi2Terminate", self.lib.common.terminate, (self.c))
     }
 
-    /// `fmi2Reset`.
+    /// `fmi2Reset`: the instance as just instantiated (its log and time too, so that a run
+    /// after a reset gives the messages of a new instance's).
     pub fn reset(&self) -> Result<()> {
         self.terminated.set(false);
+        self.time.set(0.0);
+        self.log.clear();
         call!(self, "fmi2Reset", self.lib.common.reset, (self.c))
     }
 

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use super::pool::Pool;
 use super::unit::{StepOutcome, Unit};
-use crate::import::{Error, Result};
+use crate::import::{Error, Result, StartValue};
 
 /// The order in which units are stepped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -260,6 +260,12 @@ impl CoSimulation {
     /// The units.
     pub fn units(&self) -> &[Box<dyn Unit>] {
         &self.units
+    }
+
+    /// Resets unit `k` for another run with `start_values` ([`Unit::reset`]): `Ok(false)`
+    /// when it cannot; after `Ok(false)` or an error, build the co-simulation anew.
+    pub fn reset_unit(&mut self, k: usize, start_values: &[(String, StartValue)]) -> Result<bool> {
+        self.units[k].reset(start_values)
     }
 
     /// The index of the unit called `name`.

@@ -88,6 +88,15 @@ pub trait Unit {
     fn as_send(&mut self) -> Option<&mut (dyn Unit + Send + 'static)> {
         None
     }
+    /// Puts the unit back where it was when it was made, with `start_values` replacing the
+    /// start values it was made with (set in the next
+    /// [`enter_initialization`](Unit::enter_initialization), as for a new unit), so that the
+    /// next run gives the same results, bit for bit, as one of a new unit made with them
+    /// (FMUs: `fmi2Reset` / `fmi3Reset`). `Ok(false)`, the default: the unit cannot; an
+    /// error: the unit failed to reset and must not run again. Either way, make a new one.
+    fn reset(&mut self, _start_values: &[(String, StartValue)]) -> Result<bool> {
+        Ok(false)
+    }
 }
 
 /// A Co-Simulation FMU instance as a unit.
@@ -129,10 +138,7 @@ impl FmuUnit {
             cs.can_handle_variable_communication_step_size,
         );
         let (inputs, outputs) = ports(fmu, extra_outputs)?;
-        let input_start = inputs
-            .iter()
-            .map(|p| input_start(fmu, p, &start_values))
-            .collect();
+        let input_start = input_starts(fmu, &inputs, &start_values);
         let inst = fmu.instantiate(name, Interface::CoSimulation, options)?;
         if options.logging {
             let _ = inst.set_debug_logging(true);
@@ -288,6 +294,29 @@ impl Unit for FmuUnit {
             None
         }
     }
+    /// `fmi2Reset` / `fmi3Reset` (any FMU states saved are freed first), then the new start
+    /// values, applied by [`enter_initialization`](Unit::enter_initialization) as for a new
+    /// unit: the one path from settings to an initialized FMU.
+    fn reset(&mut self, start_values: &[(String, StartValue)]) -> Result<bool> {
+        for s in self.states.iter_mut() {
+            if let Some(s) = s.take() {
+                self.inst.free_state(s)?;
+            }
+        }
+        self.inst.reset()?;
+        self.input_start = input_starts(self.inst.fmu(), &self.inputs, start_values);
+        self.start_values = start_values.to_vec();
+        Ok(true)
+    }
+}
+
+/// The values the inputs `inputs` of `fmu` hold while nothing drives them, with
+/// `start_values` given.
+fn input_starts(fmu: &Fmu, inputs: &[Port], start_values: &[(String, StartValue)]) -> Vec<f64> {
+    inputs
+        .iter()
+        .map(|p| input_start(fmu, p, start_values))
+        .collect()
 }
 
 /// Any [`System`] as a unit: one core [`Simulator`] owns the system for the unit's life and

@@ -1,8 +1,14 @@
 //! # drake-sweep: parameter sweeps and Monte Carlo runs of one FMU or SSP
 //!
-//! A sweep runs one model (opened and unpacked once, [`Model`]) many times, each run with its
-//! own instance in the bundled master ([`Model::prepare`]), on a rayon pool of `jobs`
-//! threads. The runs are
+//! A sweep runs one model (opened and unpacked once, [`Model`]) many times in the bundled
+//! master, on a rayon pool of `jobs` threads. Each worker keeps its master and instance from
+//! one run to the next: before a later run the FMU is reset ([`Model::reprepare`]:
+//! `fmi2Reset` / `fmi3Reset`) and the run's start values go through the same initialization
+//! as in a new instance ([`Model::prepare`]), so the results are bit for bit those of a new
+//! instance (for an FMU that resets as the standard asks). A new instance is made instead
+//! after a run that failed (its instance is dropped, never reused), when the reset fails, for
+//! a Model Exchange FMU or an SSP (not reset in place), and for every run with
+//! [`Spec::fresh_instances`] (`drake sweep --fresh-instances`). The runs are
 //!
 //! - the cartesian product of the **grid** variables ([`Grid`], `name=lo:hi:n`: `n` values
 //!   from `lo` to `hi`, the last variable varying fastest),
@@ -36,6 +42,7 @@ use rand_distr::Distribution as _;
 use rayon::prelude::*;
 
 pub use drake_fmu::import::StartValue;
+use drake_fmu::simulation::Prepared;
 pub use drake_fmu::simulation::{Model, Settings};
 
 /// Errors of a sweep's description or setup (a run's own failure is a [`RunResult::error`]).
@@ -287,6 +294,10 @@ pub struct Spec {
     pub outputs: Vec<String>,
     /// How each output becomes one number.
     pub reduce: Reduce,
+    /// A new instance for every run, instead of resetting each thread's instance between
+    /// runs (for an FMU whose `fmi2Reset` / `fmi3Reset` cannot be trusted; the results are
+    /// the same either way for an FMU that resets as the standard asks).
+    pub fresh_instances: bool,
 }
 
 impl Spec {
@@ -468,8 +479,9 @@ pub fn output_names(model: &Model, spec: &Spec) -> Result<(Vec<String>, Vec<usiz
 }
 
 /// Runs `runs` of the sweep on `jobs` threads (0: one per core; one when the model says
-/// `canBeInstantiatedOnlyOncePerProcess`), each with its own instance of `model`. Fails
-/// before any run on a setup error; a run's failure is kept in its row.
+/// `canBeInstantiatedOnlyOncePerProcess`), each thread with its own instance of `model`,
+/// reset between runs (see the [crate docs](crate)). Fails before any run on a setup error;
+/// a run's failure is kept in its row.
 pub fn run(
     model: &Model,
     spec: &Spec,
@@ -503,8 +515,8 @@ pub fn run(
     let rows: Vec<RunResult> = pool.install(|| {
         runs.clone()
             .into_par_iter()
-            .map(|r| {
-                let row = run_one(model, spec, r, &columns, &names);
+            .map_init(Reused::default, |reused, r| {
+                let row = run_one(model, spec, r, &columns, &names, reused);
                 if let Some(e) = &row.error {
                     let _guard = report.lock();
                     let params: Vec<String> = names
@@ -527,20 +539,51 @@ pub fn run(
     })
 }
 
-/// Runs run `r`, reducing the result columns `columns`.
-fn run_one(model: &Model, spec: &Spec, r: usize, columns: &[usize], names: &[String]) -> RunResult {
+/// A worker's model kept between its runs: the master and instance of its last run if that
+/// run succeeded (a failed run's instance is dropped, never reset).
+#[derive(Default)]
+struct Reused(Option<Prepared>);
+
+impl Reused {
+    /// The model ready for a run with `settings`: the kept one reset
+    /// ([`Model::reprepare`]) when it can be, else a new one ([`Model::prepare`]; also when
+    /// the FMU fails to reset, or with [`Spec::fresh_instances`]).
+    fn take(&mut self, model: &Model, settings: &Settings, fresh: bool) -> Result<Prepared> {
+        if let Some(mut p) = self.0.take() {
+            if !fresh && matches!(model.reprepare(&mut p, settings), Ok(true)) {
+                return Ok(p);
+            }
+        }
+        Ok(model.prepare(settings)?)
+    }
+}
+
+/// Runs run `r`, reducing the result columns `columns`, on `reused`'s model (kept there for
+/// the next run if this one succeeds).
+fn run_one(
+    model: &Model,
+    spec: &Spec,
+    r: usize,
+    columns: &[usize],
+    names: &[String],
+    reused: &mut Reused,
+) -> RunResult {
     let parameters = spec.parameters(r);
     let settings = spec.settings_with(names, &parameters);
     let mut acc = Reducer::new(spec.reduce, columns.len());
-    let outcome = model.prepare(&settings).and_then(|mut p| {
-        let (t0, tf) = (p.options.start_time, p.options.stop_time);
-        p.master
-            .run(&p.options, &mut |t, y| {
-                acc.push(t, columns.iter().map(|&c| y[c]));
-                Ok(())
-            })
-            .map(|_| acc.finish(t0, tf))
-    });
+    let outcome = reused
+        .take(model, &settings, spec.fresh_instances)
+        .and_then(|mut p| {
+            let (t0, tf) = (p.options.start_time, p.options.stop_time);
+            p.master
+                .run(&p.options, &mut |t, y| {
+                    acc.push(t, columns.iter().map(|&c| y[c]));
+                    Ok(())
+                })
+                .map_err(Error::from)?;
+            reused.0 = Some(p);
+            Ok(acc.finish(t0, tf))
+        });
     match outcome {
         Ok(outputs) => RunResult {
             run: r,

@@ -336,8 +336,13 @@ impl Instance3 {
         call!(self, "fmi3Terminate", self.lib.terminate, (self.c))
     }
 
+    /// `fmi3Reset`: the instance as just instantiated (its log and times too).
     pub fn reset(&self) -> Result<()> {
         self.terminated.set(false);
+        self.time.set(0.0);
+        self.start_time.set(0.0);
+        self.experiment.set((None, None));
+        self.log.clear();
         self.stopped_at.set(None);
         self.next_event.set(None);
         self.clocks_done_at.set(f64::NAN);
