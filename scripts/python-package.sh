@@ -16,8 +16,11 @@ log() { printf '[python-package] %s\n' "$*"; }
 venv="target/python-package-venv"
 base_python="${PYTHON:-python3}"
 
-log "cargo build --release -p drake-cli -p drake-fmu-runtime-cdylib -p drake-fmu-composite"
-cargo build --release --quiet -p drake-cli -p drake-fmu-runtime-cdylib -p drake-fmu-composite
+# The command of scripts/test.sh's build step (drake-python selected for the same features as
+# `cargo test --workspace`, see there), so after it this build is fresh.
+log "cargo build --release -p drake-cli -p drake-fmu-runtime-cdylib -p drake-fmu-composite -p drake-python"
+PYO3_BUILD_EXTENSION_MODULE=1 cargo build --release --quiet \
+    -p drake-cli -p drake-fmu-runtime-cdylib -p drake-fmu-composite -p drake-python
 
 log "fresh venv at $venv"
 rm -rf "$venv"

@@ -20,8 +20,17 @@ step "cargo fmt --check"
 cargo fmt --all -- --check
 step "cargo clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
-step "building the tests (release; the first build takes a few minutes)"
+# `drake` and the FMU runtimes, which the tests' `drake_bin()` and the Python package's step
+# use, are built here by the same command as theirs (so they find them fresh), with
+# drake-python selected: `cargo test --workspace` unifies pyo3's and numpy's features into the
+# shared dependencies (syn, num-complex, matrixmultiply), and a build without drake-python
+# would compile drake-core and its dependencies a second time (2-3 minutes on 2 cores).
+# PYO3_BUILD_EXTENSION_MODULE: drake-python's library is built as maturin builds it, without
+# linking libpython.
+step "building the tests, drake and the FMU runtimes (release; the first build takes a few minutes)"
 cargo test --workspace --release --no-run
+PYO3_BUILD_EXTENSION_MODULE=1 cargo build --release \
+    -p drake-cli -p drake-fmu-runtime-cdylib -p drake-fmu-composite -p drake-python
 step "cargo test (the cross-tool tests print their steps with: cargo test -- --nocapture)"
 cargo test --workspace --release
 step "the Python package: pip install ./python into a fresh venv, pytest"

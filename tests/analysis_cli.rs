@@ -188,6 +188,14 @@ fn linearize_the_exported_pendulum_with_a_parameter() {
 /// a long scipy run.
 #[test]
 fn limit_cycle_of_the_exported_van_der_pol() {
+    // scipy's periods (a few seconds of Python each) on threads while drake works.
+    let scipy = python().map(|py| {
+        (
+            py.clone(),
+            scipy_vdp_period_async(&py, 0.5, 0.0),
+            scipy_vdp_period_async(&py, 0.5, 0.3),
+        )
+    });
     let dir = scratch("analysis-vdp-export");
     let model = support::workspace().join("examples/models/VanDerPol.json");
     let f = export(&dir, &["--polynomial", path(&model)]);
@@ -202,11 +210,11 @@ fn limit_cycle_of_the_exported_van_der_pol() {
     ]);
     assert_eq!(lc["stable"], true);
     assert!(is_png(&png));
-    if let Some(py) = python() {
-        let period = scipy_vdp_period(&py, 0.5, 0.0);
+    let scipy = scipy.map(|(py, zero, with_input)| (py, join(zero), with_input));
+    if let Some((_, zero, _)) = &scipy {
         close(
             num(&lc["period"]),
-            period,
+            *zero,
             1e-7,
             "Van der Pol (mu = 0.5) period",
         );
@@ -241,9 +249,8 @@ fn limit_cycle_of_the_exported_van_der_pol() {
     ]);
     let times: Vec<f64> = fun["times"].as_array().unwrap().iter().map(num).collect();
     let nominal = matrix(&fun["nominal"]);
-    if let Some(py) = python() {
-        let period = scipy_vdp_period(&py, 0.5, 0.3);
-        let zero = scipy_vdp_period(&py, 0.5, 0.0);
+    if let Some((py, zero, with_input)) = scipy {
+        let period = join(with_input);
         assert!((period - zero).abs() > 1e-4, "the input changes the period");
         close(num(&lc["period"]), period, 1e-7, "period under u = 0.3");
         let code = r#"
@@ -268,6 +275,17 @@ print(repr([list(map(float, r.y[:, k])) for k in range(len(ts))]))
             }
         }
     }
+}
+
+/// [`scipy_vdp_period`] on a thread.
+fn scipy_vdp_period_async(py: &Path, mu: f64, u: f64) -> std::thread::JoinHandle<f64> {
+    let py = py.to_path_buf();
+    std::thread::spawn(move || scipy_vdp_period(&py, mu, u))
+}
+
+/// The result of a thread (its panic, if it panicked).
+fn join<T>(h: std::thread::JoinHandle<T>) -> T {
+    h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
 }
 
 /// The Van der Pol period from a long scipy run: the spacing of the last downward crossings
@@ -386,6 +404,8 @@ fn a_missing_blas_library_is_an_error_not_a_crash() {
 /// native system's and confirmed by scipy simulations from inside it.
 #[test]
 fn every_command_on_the_c_van_der_pol() {
+    // scipy's period on a thread while drake works.
+    let scipy = python().map(|py| (py.clone(), scipy_vdp_period_async(&py, 1.0, 0.0)));
     let f = fmu("VanDerPol");
     let f = path(&f);
     let fp = drake_json(&["fixed-point", f, "--guess", "x=0.3,v=-0.2"]);
@@ -447,9 +467,9 @@ fn every_command_on_the_c_van_der_pol() {
         "searched ball {radius} vs quadratic {radius0}"
     );
     assert!(searched["search_iterations"].as_u64().unwrap() >= 1);
-    let Some(py) = python() else { return };
+    let Some((py, period)) = scipy else { return };
     // Period and multiplier.
-    let period = scipy_vdp_period(&py, 1.0, 0.0);
+    let period = join(period);
     close(
         num(&lc["period"]),
         period,

@@ -226,7 +226,11 @@ impl Table {
 }
 
 /// The `drake` binary of this build with the prebuilt FMU runtimes next to it (built by one
-/// cargo call on first use, so `drake export` finds the runtimes).
+/// cargo call on first use, so `drake export` finds the runtimes). The call is the one of
+/// `scripts/test.sh`'s build step (and `scripts/python-package.sh`), so there it finds them
+/// fresh: drake-python is selected so that the features of the shared dependencies are those
+/// of `cargo test --workspace` (without it, drake-core would be compiled a second time), with
+/// `PYO3_BUILD_EXTENSION_MODULE` as maturin builds it (no libpython link).
 pub fn drake_bin() -> PathBuf {
     static BUILT: Mutex<bool> = Mutex::new(false);
     let exe = std::env::current_exe().unwrap();
@@ -245,7 +249,10 @@ pub fn drake_bin() -> PathBuf {
             "drake-fmu-runtime-cdylib",
             "-p",
             "drake-fmu-composite",
-        ]);
+            "-p",
+            "drake-python",
+        ])
+        .env("PYO3_BUILD_EXTENSION_MODULE", "1");
         if release {
             c.arg("--release");
         }
