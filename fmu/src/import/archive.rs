@@ -1,6 +1,6 @@
 //! Unpacking `.fmu` and `.ssp` archives into private temporary directories.
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -102,6 +102,7 @@ pub fn unpack(archive: &Path, dir: &Path) -> Result<()> {
         .map_err(|e| Error::file(archive, format!("cannot open: {e}")))?;
     let mut zip = zip::ZipArchive::new(std::io::BufReader::new(file))
         .map_err(|e| Error::file(archive, format!("not a zip archive: {e}")))?;
+    let mut buf = vec![0u8; 256 * 1024];
     for i in 0..zip.len() {
         let mut entry = zip
             .by_index(i)
@@ -125,12 +126,25 @@ pub fn unpack(archive: &Path, dir: &Path) -> Result<()> {
             std::fs::create_dir_all(parent)
                 .map_err(|e| Error::file(parent, format!("cannot create directory: {e}")))?;
         }
-        let mut bytes = Vec::with_capacity(entry.size() as usize);
-        entry
-            .read_to_end(&mut bytes)
-            .map_err(|e| Error::file(archive, format!("cannot unpack '{}': {e}", entry.name())))?;
-        std::fs::write(&out, &bytes)
+        // Streamed through one reused buffer: a buffer the size of the entry (the runtime
+        // library is megabytes) costs a page fault per page before anything is written.
+        let mut file = std::fs::File::create(&out)
             .map_err(|e| Error::file(&out, format!("cannot write: {e}")))?;
+        loop {
+            let n = match entry.read(&mut buf) {
+                Ok(0) => break,
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => {
+                    return Err(Error::file(
+                        archive,
+                        format!("cannot unpack '{}': {e}", entry.name()),
+                    ))
+                }
+            };
+            file.write_all(&buf[..n])
+                .map_err(|e| Error::file(&out, format!("cannot write: {e}")))?;
+        }
         #[cfg(unix)]
         if let Some(mode) = entry.unix_mode() {
             use std::os::unix::fs::PermissionsExt;
@@ -147,4 +161,48 @@ pub fn entry_names(archive: &Path) -> Result<Vec<String>> {
     let zip = zip::ZipArchive::new(std::io::BufReader::new(file))
         .map_err(|e| Error::file(archive, format!("not a zip archive: {e}")))?;
     Ok(zip.file_names().map(str::to_string).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An archive in a fresh directory with one stored entry `binaries/m.so` of `data`.
+    fn archive_with(dir: &Path, data: &[u8]) -> PathBuf {
+        let path = dir.join("m.fmu");
+        let mut z = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored);
+        z.start_file("binaries/m.so", opts).unwrap();
+        z.write_all(data).unwrap();
+        z.finish().unwrap();
+        path
+    }
+
+    #[test]
+    fn entries_stream_through_the_buffer_and_a_corrupted_one_is_named() {
+        let dir = std::env::temp_dir().join(format!("drake-archive-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        // Larger than the 256 KiB buffer, and not periodic in it.
+        let data: Vec<u8> = (0..700_001u32)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+            .collect();
+        let good = archive_with(&dir, &data);
+        let out = dir.join("out");
+        unpack(&good, &out).unwrap();
+        assert_eq!(std::fs::read(out.join("binaries/m.so")).unwrap(), data);
+        // One byte of the stored data flipped: the entry's CRC no longer matches.
+        let mut bytes = std::fs::read(&good).unwrap();
+        let at = bytes
+            .windows(64)
+            .position(|w| w == &data[1000..1064])
+            .unwrap();
+        bytes[at] ^= 0xff;
+        let bad = dir.join("bad.fmu");
+        std::fs::write(&bad, &bytes).unwrap();
+        let e = unpack(&bad, &dir.join("out2")).unwrap_err().to_string();
+        assert!(e.contains("bad.fmu") && e.contains("binaries/m.so"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
