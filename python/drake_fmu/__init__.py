@@ -133,6 +133,7 @@ def _spec(**kw: Any) -> dict[str, Any]:
 _SPEC_KEYS = (
     "grid", "sample", "samples", "seed", "seed_parameter", "outputs", "reduce", "start_time",
     "stop_time", "output_interval", "start_values", "fmi_type", "relative_tolerance",
+    "fresh_instances",
 )
 
 
@@ -155,6 +156,7 @@ def sweep(
     client: Any = None,
     batch_size: int | None = None,
     progress: bool = False,
+    fresh_instances: bool = False,
 ):
     """Runs a parameter sweep or Monte Carlo study: one row per run (a pandas DataFrame).
 
@@ -180,6 +182,9 @@ def sweep(
             worker, the runs go out in batches of ``batch_size`` (default: four batches per
             worker) and come back as one table.
         progress: a progress bar with the time left (local sweeps, on a terminal).
+        fresh_instances: a new FMU instance for every run; by default each worker resets its
+            Co-Simulation instance between runs (``fmi2Reset``), which gives the same numbers
+            (``drake sweep --fresh-instances``).
 
     Returns:
         A DataFrame with ``run``, the variables, the reduced outputs and ``error`` (None, or

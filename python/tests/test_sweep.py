@@ -57,6 +57,9 @@ def test_a_sweep_is_the_same_for_any_jobs_on_dask_and_in_the_cli(
             assert res[o][-1] == getattr(row, o)
     # And the parameter matters.
     assert one[outputs[0]].nunique() > 1
+    # Instances reset between runs give the numbers of a new instance per run.
+    fresh = drake_fmu.sweep(fmus[model], jobs=2, fresh_instances=True, **kw)
+    pd.testing.assert_frame_equal(one, fresh, check_exact=True)
 
 
 def test_random_draws_depend_on_seed_and_run_only(fmus, client):
