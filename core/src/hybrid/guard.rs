@@ -35,8 +35,9 @@ enum Node {
         f: Box<GuardFn>,
     },
     /// `x[i] - c` (`above`: `c - x[i]`), evaluated without a call through a box: the common
-    /// guards of the examples (a ball's height, a joint's limit). An index past the mode's
-    /// state gives NaN, which the simulator reports as the model's error.
+    /// guards of the examples (a ball's height, a joint's limit). `HybridSystem::add_transition`
+    /// refuses an `i` past the mode's state ([`Guard::max_state_index`]); evaluated on a
+    /// shorter `x` by hand, the guard is NaN.
     State {
         label: String,
         i: usize,
@@ -161,6 +162,18 @@ impl Guard {
     #[inline(never)]
     fn eval_nested(&self, t: f64, x: &[f64], u: &[f64]) -> f64 {
         self.eval(t, x, u)
+    }
+
+    /// The largest mode-state index a [`state_below`](Self::state_below) /
+    /// [`state_above`](Self::state_above) part reads (`None` if none does; a closure's reads
+    /// are not known).
+    pub fn max_state_index(&self) -> Option<usize> {
+        match &self.0 {
+            Node::State { i, .. } => Some(*i),
+            Node::Fn { .. } => None,
+            Node::And(p) | Node::Or(p) => p.iter().filter_map(Guard::max_state_index).max(),
+            Node::Not(g) => g.max_state_index(),
+        }
     }
 
     /// Whether the guard holds (`phi(t, x, u) <= 0`).

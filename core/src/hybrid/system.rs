@@ -292,6 +292,18 @@ impl HybridSystem {
                 ),
             ));
         }
+        let m = &self.modes[from];
+        if let Some(i) = guard.max_state_index().filter(|&i| i >= m.nd + m.nc) {
+            return Err(Error::invalid(
+                &self.name,
+                format!(
+                    "transition '{name}': guard {} reads x[{i}], but mode '{}' has {} state(s)",
+                    guard.describe(),
+                    m.name,
+                    m.nd + m.nc
+                ),
+            ));
+        }
         self.transitions.push(Transition {
             name,
             from,

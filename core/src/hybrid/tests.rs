@@ -374,6 +374,21 @@ fn hybrid_construction_errors() {
         e.to_string().contains("source mode 5 does not exist"),
         "{e}"
     );
+    // A state guard past the mode's one state is refused when the transition is added.
+    let e = h
+        .add_transition(
+            "past",
+            0,
+            Guard::state_below(0, 1.0).and(Guard::state_above(3, 0.0)),
+            |_, x, _| Ok(Jump::to(0, x.to_vec())),
+        )
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("transition 'past': guard and(x[0] - 1, 0 - x[3]) reads x[3], but mode 'up' has 1 state(s)"),
+        "{e}"
+    );
+    assert!(Guard::state_below(2, 0.0).eval(0.0, &[1.0], &[]).is_nan());
     assert!(h.set_initial_mode(2).is_err());
     h.set_initial_mode(1).unwrap();
     let mut x0 = [0.0; 2];
